@@ -1,0 +1,1 @@
+"""railwear: cases/commands package."""

@@ -1,0 +1,1 @@
+"""railwear: surrogate package."""

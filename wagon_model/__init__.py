@@ -1,0 +1,1 @@
+"""railwear: wagon_model package."""

@@ -1,0 +1,1 @@
+"""railwear: wear package."""
