@@ -1,0 +1,214 @@
+"""``railwear surrogate``: fit a Kriging surrogate on a results table, predict, optimise, infill.
+
+::
+
+    railwear surrogate TABLE.csv --inputs a,k_outer_kN_per_m --output wear_area_mm2 \\
+        [--predict POINTS.csv [--observed COLUMN]] [--optimum [--optimiser multistart|pso]] \\
+        [--infill K [--infill-criterion ei|mse]] [--plot DIR] [--json OUT.json] [--seed N] \\
+        [--poly constant|linear] [--corr squar_exp|matern52|matern32] [--bounds LO:HI,...] \\
+        [--loo closed_form|refit]
+
+Column names are matched exactly, then ignoring case, then as a prefix of exactly one column
+(``--inputs a,k_outer --output wear_area`` works on the paper's Table 3); an ambiguous prefix is
+an error listing the candidates. ``POINTS.csv`` must contain the input columns (same matching);
+``--observed`` names a column of it to compare the predictions with (e.g. ``wear_area_ksm_mm2`` of
+the paper's Table 4): error_percent = 100·(predicted − observed)/observed.
+
+Prints the fitted hyperparameters, the leave-one-out error, the predictions, the optimum and the
+infill points. ``--plot DIR`` writes ``surrogate_response.png`` (colour map, samples, optimum line
+= argmin over input 1 for each value of input 2, optimum — after the paper's Fig. 11) and
+``surrogate_rmse.png``. ``--json OUT`` writes keys ``theta``, ``loo_rmse``, ``predictions`` (rows
+of inputs with ``value``, ``mse``, ``rmse`` [+ ``observed``, ``error_percent``]), ``optimum``
+(inputs and ``value``; null without ``--optimum``), ``infill`` (rows of inputs) plus context
+(inputs, output, bounds, sigma2, beta, options, loo details, figures). ``--seed`` (default 41, SMT's
+default) seeds SMT's likelihood multistart, the optimiser and the infill candidates. Output files
+are written atomically.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from surrogate import (KrigingSurrogate, SurrogateError, point_arrays, propose_infill,
+                       read_table, surrogate_minimum, training_arrays)
+from surrogate.infill import CRITERIA
+from surrogate.kriging import KRIGING_OPTIONS
+
+
+def _names(text: str) -> list[str]:
+    names = [t.strip() for t in text.split(",")]
+    if not names or any(not t for t in names):
+        raise argparse.ArgumentTypeError(f"expected comma-separated column names, got {text!r}")
+    return names
+
+
+def _count(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {k}")
+    return k
+
+
+def _bounds(text: str) -> list[tuple[float, float]]:
+    out = []
+    for part in text.split(","):
+        try:
+            lo, hi = (float(v) for v in part.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"bounds must be LO:HI per input, comma-separated, got {part!r}") from None
+        out.append((lo, hi))
+    return out
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "surrogate", help="Kriging surrogate of a results table: fit, LOO, predict, optimum, infill",
+        description=__doc__.split("::")[0].strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("table", type=Path, help="results table CSV (header line; '#' lines ignored)")
+    p.add_argument("--inputs", type=_names, required=True,
+                   help="comma-separated input columns (exact, or unique prefix)")
+    p.add_argument("--output", required=True, help="output column (exact, or unique prefix)")
+    p.add_argument("--predict", type=Path, metavar="POINTS.csv",
+                   help="CSV of points (input columns) to predict at")
+    p.add_argument("--observed", metavar="COLUMN",
+                   help="column of POINTS.csv with observed values to compare with")
+    p.add_argument("--optimum", action="store_true", help="minimise the prediction within bounds")
+    p.add_argument("--optimiser", choices=("multistart", "pso"), default="multistart",
+                   help="optimiser for --optimum (default multistart L-BFGS-B)")
+    p.add_argument("--infill", type=_count, default=0, metavar="K",
+                   help="propose K new sample points")
+    p.add_argument("--infill-criterion", choices=CRITERIA, default="ei",
+                   help="ei = expected improvement for the minimum (default), mse = largest MSE")
+    p.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    p.add_argument("--json", type=Path, metavar="OUT.json", help="write results as JSON")
+    p.add_argument("--seed", type=_count, default=41, help="random seed (default 41)")
+    p.add_argument("--poly", choices=KRIGING_OPTIONS["poly"].values, default="constant",
+                   help="regression term (default constant = ordinary kriging, the paper)")
+    p.add_argument("--corr", choices=KRIGING_OPTIONS["corr"].values, default="squar_exp",
+                   help="correlation function (default squar_exp, the paper)")
+    p.add_argument("--bounds", type=_bounds, metavar="LO:HI,...",
+                   help="box of the inputs for normalisation/optimum/infill (default: data range)")
+    p.add_argument("--loo", choices=("closed_form", "refit"), default="closed_form",
+                   help="leave-one-out method (refit re-optimises θ n times: slow)")
+    p.set_defaults(func=run)
+    return p
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _row(names, x, **extra) -> dict:
+    row = {n: float(v) for n, v in zip(names, x)}
+    row.update({k: (None if v is None else float(v)) for k, v in extra.items()})
+    return row
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.6g}"
+
+
+def run(args: argparse.Namespace) -> int:
+    table = read_table(args.table)
+    X, y, in_names, out_name = training_arrays(table, args.inputs, args.output)
+    if args.bounds is not None and len(args.bounds) != len(in_names):
+        raise SurrogateError(f"--bounds gives {len(args.bounds)} intervals for "
+                             f"{len(in_names)} inputs")
+    if args.observed and not args.predict:
+        raise SurrogateError("--observed needs --predict POINTS.csv")
+    sm = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed).fit(
+        X, y, bounds=args.bounds, input_names=in_names, output_name=out_name)
+    info = sm.summary()
+    print(f"railwear surrogate: {table.name}: {sm.n_samples} samples, inputs "
+          f"{', '.join(in_names)} -> output {out_name}")
+    print(f"  Kriging (SMT {info['options']['smt_version']} KRG, poly={args.poly}, "
+          f"corr={args.corr}, seed={args.seed}); inputs normalised to the unit box "
+          + ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(in_names, sm.bounds)))
+    print("  theta (SMT-standardised inputs) = [" + ", ".join(_fmt(t) for t in sm.theta)
+          + f"], sigma2 = {_fmt(sm.sigma2)}, beta = [" + ", ".join(_fmt(b) for b in sm.beta) + "]")
+    loo = sm.loo(args.loo)
+    print(f"  leave-one-out ({loo.method}): RMSE = {_fmt(loo.rmse)} {out_name}, "
+          f"max |error| = {_fmt(loo.max_abs)}, RMSE/range = {100 * loo.nrmse:.2f} %")
+
+    predictions = []
+    if args.predict:
+        ptable = read_table(args.predict)
+        P, _, obs = point_arrays(ptable, args.inputs, args.observed)
+        pred, mse = sm.predict_with_mse(P)
+        print(f"  predictions at {ptable.name}:")
+        head = "    " + "  ".join(f"{n:>16s}" for n in in_names) + f"  {'value':>12s}  {'rmse':>10s}"
+        if obs is not None:
+            head += f"  {'observed':>10s}  {'error_%':>8s}"
+        print(head)
+        for i in range(len(P)):
+            extra = {"value": pred[i], "mse": mse[i], "rmse": np.sqrt(mse[i])}
+            line = ("    " + "  ".join(f"{v:16.6g}" for v in P[i])
+                    + f"  {pred[i]:12.6g}  {np.sqrt(mse[i]):10.3g}")
+            if obs is not None:
+                err = 100.0 * (pred[i] - obs[i]) / obs[i] if obs[i] != 0 else float("nan")
+                extra.update(observed=obs[i], error_percent=err if np.isfinite(err) else None)
+                line += f"  {obs[i]:10.6g}  {err:8.2f}"
+            predictions.append(_row(in_names, P[i], **extra))
+            print(line)
+
+    optimum = None
+    opt = None
+    if args.optimum:
+        opt = surrogate_minimum(sm, method=args.optimiser, seed=args.seed)
+        optimum = _row(in_names, opt.x, value=opt.value, rmse=float(sm.rmse(opt.x[None])[0]))
+        print(f"  optimum ({opt.method}): " + ", ".join(
+            f"{n} = {_fmt(v)}" for n, v in zip(in_names, opt.x)) + f" -> {out_name} = {_fmt(opt.value)}")
+
+    infill_pts = np.empty((0, len(in_names)))
+    if args.infill:
+        infill_pts = propose_infill(sm, args.infill, criterion=args.infill_criterion,
+                                    seed=args.seed)
+        print(f"  infill ({args.infill_criterion}, {len(infill_pts)} points):")
+        for p_ in infill_pts:
+            print("    " + ", ".join(f"{n} = {_fmt(v)}" for n, v in zip(in_names, p_)))
+
+    figures = []
+    if args.plot:
+        from cases.plots_surrogate import plot_response_surface, plot_rmse_map
+
+        figures.append(str(plot_response_surface(sm, args.plot / "surrogate_response.png", opt)))
+        figures.append(str(plot_rmse_map(sm, args.plot / "surrogate_rmse.png", opt, infill_pts)))
+        print("  figures: " + ", ".join(figures))
+
+    if args.json:
+        doc = {
+            "theta": sm.theta.tolist(),
+            "loo_rmse": loo.rmse,
+            "predictions": predictions,
+            "optimum": optimum,
+            "infill": [_row(in_names, p_) for p_ in infill_pts],
+            "table": str(args.table), "inputs": in_names, "output": out_name,
+            "n_samples": sm.n_samples, "bounds": sm.bounds.tolist(),
+            "sigma2": sm.sigma2, "beta": sm.beta.tolist(), "options": info["options"],
+            "loo": {"method": loo.method, "rmse": loo.rmse, "max_abs": loo.max_abs,
+                    "nrmse": loo.nrmse},
+            "infill_criterion": args.infill_criterion if args.infill else None,
+            "figures": figures,
+        }
+        _write_atomic(args.json, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        print(f"  json: {args.json}")
+    return 0

@@ -1,0 +1,134 @@
+"""Figures of a fitted surrogate, after the paper's Fig. 11 (matplotlib, Agg backend, PNG).
+
+* :func:`plot_response_surface` — colour map of the prediction ŷ over the first two inputs, the
+  training samples, the *optimum line* (for each value of input 2, the argmin of ŷ over input 1 —
+  e.g. the best profile factor a for each spring stiffness k_outer) and the overall optimum.
+* :func:`plot_rmse_map` — colour map of RMSE(x) = √s²(x) (corrected Eq. 14) with the samples (and
+  infill points if given).
+
+With more than two inputs the maps are slices through ``at`` (default: the optimum, else the box
+centre); with one input a single curve ŷ ± 2·RMSE is drawn. Files are written atomically (temporary
+file in the same folder, then ``os.replace``).
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.optimise import conditional_argmin
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save_atomic(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=120)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _grid(sm, at, n: int):
+    b = sm.bounds
+    g1 = np.linspace(b[0, 0], b[0, 1], n)
+    g2 = np.linspace(b[1, 0], b[1, 1], n)
+    G1, G2 = np.meshgrid(g1, g2, indexing="ij")
+    base = b.mean(axis=1) if at is None else np.asarray(at, dtype=float)
+    pts = np.tile(base, (G1.size, 1))
+    pts[:, 0], pts[:, 1] = G1.ravel(), G2.ravel()
+    return g1, g2, G1, G2, pts, base
+
+
+def _label(sm, j: int) -> str:
+    return sm.input_names[j] if j < len(sm.input_names) else f"x{j}"
+
+
+def plot_response_surface(sm, path, optimum=None, n: int = 121) -> Path:
+    """Colour map of ŷ over inputs 1–2 with samples, optimum line and optimum; returns the path."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    try:
+        if sm.n_inputs == 1:
+            x = np.linspace(sm.bounds[0, 0], sm.bounds[0, 1], 401)[:, None]
+            yv, s = sm.predict(x), sm.rmse(x)
+            ax.fill_between(x[:, 0], yv - 2 * s, yv + 2 * s, alpha=0.3, label="± 2 RMSE")
+            ax.plot(x[:, 0], yv, label="Kriging")
+            ax.plot(sm.X[:, 0], sm.y, "k.", label="samples")
+            if optimum is not None:
+                ax.plot(optimum.x[0], optimum.value, "r*", ms=12, label="optimum")
+            ax.set_xlabel(_label(sm, 0))
+            ax.set_ylabel(sm.output_name)
+            ax.legend()
+        else:
+            at = None if optimum is None else optimum.x
+            g1, g2, G1, G2, pts, base = _grid(sm, at, n)
+            Z = sm.predict(pts).reshape(G1.shape)
+            cs = ax.pcolormesh(G2, G1, Z, shading="auto", cmap="viridis")
+            ax.contour(G2, G1, Z, levels=12, colors="w", linewidths=0.4, alpha=0.6)
+            fig.colorbar(cs, ax=ax, label=sm.output_name)
+            ax.plot(sm.X[:, 1], sm.X[:, 0], "k.", ms=3, label="samples")
+            line2 = np.linspace(sm.bounds[1, 0], sm.bounds[1, 1], 41)
+            arg, _ = conditional_argmin(sm.predict, sm.bounds, line2, vary=0, along=1, at=base)
+            ax.plot(line2, arg, "r-", lw=1.5, label=f"optimum line (argmin over {_label(sm, 0)})")
+            if optimum is not None:
+                ax.plot(optimum.x[1], optimum.x[0], "r*", ms=14, mec="k", label="optimum")
+            ax.set_xlabel(_label(sm, 1))
+            ax.set_ylabel(_label(sm, 0))
+            title = "Kriging response surface"
+            if sm.n_inputs > 2:
+                title += " (slice through " + ", ".join(
+                    f"{_label(sm, j)}={base[j]:.4g}" for j in range(2, sm.n_inputs)) + ")"
+            ax.set_title(title)
+            ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        return _save_atomic(fig, Path(path))
+    finally:
+        plt.close(fig)
+
+
+def plot_rmse_map(sm, path, optimum=None, infill=None, n: int = 121) -> Path:
+    """Colour map of RMSE(x) = √s²(x) over inputs 1–2 with samples (and infill points)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    try:
+        if sm.n_inputs == 1:
+            x = np.linspace(sm.bounds[0, 0], sm.bounds[0, 1], 401)[:, None]
+            ax.plot(x[:, 0], sm.rmse(x))
+            ax.plot(sm.X[:, 0], np.zeros(len(sm.X)), "k.", label="samples")
+            ax.set_xlabel(_label(sm, 0))
+            ax.set_ylabel(f"RMSE of {sm.output_name}")
+        else:
+            at = None if optimum is None else optimum.x
+            g1, g2, G1, G2, pts, base = _grid(sm, at, n)
+            S = sm.rmse(pts).reshape(G1.shape)
+            cs = ax.pcolormesh(G2, G1, S, shading="auto", cmap="magma")
+            fig.colorbar(cs, ax=ax, label=f"RMSE of {sm.output_name}")
+            ax.plot(sm.X[:, 1], sm.X[:, 0], "c.", ms=3, label="samples")
+            if infill is not None and len(infill):
+                infill = np.asarray(infill)
+                ax.plot(infill[:, 1], infill[:, 0], "g^", ms=7, mec="k", label="infill")
+            ax.set_xlabel(_label(sm, 1))
+            ax.set_ylabel(_label(sm, 0))
+            ax.set_title("Kriging RMSE = √MSE (Eq. 14)")
+            ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        return _save_atomic(fig, Path(path))
+    finally:
+        plt.close(fig)

@@ -1,0 +1,468 @@
+"""Tangential rolling contact on a Hertzian ellipse: FASTSIM and FaStrip (SI units).
+
+Conventions (issue 3, domain brief sections 3-4, trap T7):
+
+* rolling in +x (the leading edge is ``x = +a``), ``a`` along the rolling direction, ``b`` lateral;
+* creepages ``creepage_x`` (xi), ``creepage_y`` (eta) are the wheel's rigid slip velocity relative to
+  the rail divided by the rolling speed; ``spin`` (phi) in 1/m; rigid slip field
+  ``w = (xi - phi y, eta + phi x)``;
+* tractions ``px, py`` (Pa) and forces ``fx, fy`` (N), ``mz`` (N m, about the patch centre) are those
+  acting on the wheel. This is CONTACT's convention (forces on body 1, creepage of body 1 relative
+  to body 2), so a positive creepage gives a negative force and CONTACT results compare after unit
+  conversion only (CPHI 1/mm -> 1/m: x 1000; MZ N mm -> N m: / 1000);
+* local micro-slip ``slip_x, slip_y`` (dimensionless, slip velocity / rolling speed; zero in stick);
+* ``dissipation = sum |q| |s| dA`` (N): frictional power divided by the rolling speed, >= 0.
+
+Grid (fixed contract, the wear package depends on it): ``grid=(nx, ny)`` gives ny lateral strips of
+equal width ``dy = 2b/ny`` with centres ``y_j = -b + (j + 1/2) dy``; strip j has half-length
+``a_j = a sqrt(1 - y_j^2/b^2)`` and nx cells of length ``dx_j = 2 a_j / nx``; cell i = 0 is at the
+leading edge, cell i spans ``x in [a_j - (i+1) dx_j, a_j - i dx_j]`` (centre ``a_j - (i+1/2) dx_j``).
+Cell arrays are shaped (ny, nx).
+
+FASTSIM (Kalker 1982; brief 4.1) with three flexibilities ``L1 = 8a/(3 C11 G)``,
+``L2 = 8a/(3 C22 G)``, ``L3 = pi a sqrt(a/b)/(4 C23 G)`` (brief 3.3, CONTACT ``simpflex``):
+march from the leading edge, stick trial ``p* = p_prev - (xi/L1 - phi y/L3, eta/L2 + phi x/L3) dx``,
+traction bound ``g = mu p_z`` with elliptic Hertz ``p_z = 3N/(2 pi a b) sqrt(1 - x^2/a^2 - y^2/b^2)``
+(bound "elliptic", CONTACT B=2) or Kalker's parabolic ``p_z = 2N/(pi a b)(1 - x^2/a^2 - y^2/b^2)``
+(bound "parabolic", B=3); slip: ``p = g p*/|p*|``, ``s = (L1 (p_x - p*_x), L2 (p_y - p*_y)) / dx``.
+
+FaStrip (Sichani, Enblom & Berg, Wear 2016; CONTACT ``m_solvpt.f90: modif_fastrip``, M=5; brief 4.2):
+the FASTSIM pass above, then per strip Kalker's strip theory with the scaled creepages
+``xi' = -2(1-nu) G C11 xi/(pi^2 mu p0)``, ``eta' = -2(1-nu) G C22 eta/(pi^2 mu p0)``,
+``phi' = -3 G sqrt(ab) C23 phi/(2 pi mu p0)`` (minus signs: our/CONTACT creepage convention),
+slip length ``d_j = a/(1-nu) [sqrt(eta'^2 + (1-phi'^2)(xi' - phi' y_j/a)^2) + eta' phi'] / (1 - phi'^2)``
+(whole strip slides if ``|phi'| >= 1`` or ``d_j >= a_j``), adhesion zone ``x > 2 d_j - a_j`` with the
+analytic tractions ``q_x = (mu p0/a) kappa [sqrt(a_j^2 - x^2) - sqrt((a_j - d_j)^2 - (x - d_j)^2)]``,
+``q_y = (mu p0/a) [lambda sqrt(a_j^2 - x^2) - lambda' sqrt((a_j - d_j)^2 - (x - d_j)^2)]``, zero local
+slip there (brief 4.2 step 8); the slip zone keeps the FASTSIM tractions and slip (as CONTACT does).
+Strip-theory tractions are capped at the local traction bound (Coulomb; CONTACT does not cap -- the
+cap is inactive in all reference cases, see tests).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from contact.errors import ContactError
+from contact.kalker import _TABLE, _kalker_c123
+
+__all__ = [
+    "METHOD_FASTSIM", "METHOD_FASTRIP", "BOUND_ELLIPTIC", "BOUND_PARABOLIC",
+    "PatchResult", "PatchesResult", "patch_cells_nb", "patch_totals_nb", "solve_patch",
+    "solve_patches",
+]
+
+METHOD_FASTSIM = 0
+METHOD_FASTRIP = 1
+BOUND_ELLIPTIC = 0
+BOUND_PARABOLIC = 1
+
+_METHODS = {"fastsim": METHOD_FASTSIM, "fastrip": METHOD_FASTRIP}
+_BOUNDS = {"elliptic": BOUND_ELLIPTIC, "parabolic": BOUND_PARABOLIC}
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled kernels
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _strip_theory(a, nu, xi_p, eta_p, phi_p, y, aj):
+    """Kalker strip theory for one strip (brief 4.2 steps 4-5): returns (d_j, kappa, lambda,
+    lambda', full_slip)."""
+    if abs(phi_p) >= 1.0 - 1e-6:
+        return aj, 0.0, 0.0, 0.0, True
+    ex = xi_p - phi_p * y / a
+    disc = eta_p * eta_p + (1.0 - phi_p * phi_p) * ex * ex
+    dd = (math.sqrt(disc) + eta_p * phi_p) / (1.0 - phi_p * phi_p) * a / (1.0 - nu)
+    ey = eta_p + phi_p * dd / a
+    den = math.sqrt(max(1e-40, ex * ex + ey * ey))
+    kap = ex / den
+    lam = ey / den
+    return dd, kap, lam, lam - phi_p, dd >= aj
+
+
+@njit(cache=True)
+def patch_cells_nb(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                   method_code, bound_code, px, py, slip_x, slip_y, pressure, strip_y, strip_dx):
+    """FASTSIM / FaStrip cell solution of one Hertzian patch (compiled; callable from njit code).
+
+    Inputs SI (m, N, -, 1/m, -, Pa, -); ``method_code`` 0 = FASTSIM, 1 = FaStrip; ``bound_code``
+    0 = elliptic, 1 = parabolic traction bound. Fills the preallocated float64 arrays
+    ``px, py`` (Pa, traction on the wheel), ``slip_x, slip_y`` (-, zero in stick), ``pressure``
+    (Pa, the pressure of the traction bound), shaped (ny, nx), and ``strip_y`` (m), ``strip_dx``
+    (m), shaped (ny,). Returns ``(fx, fy, mz, dissipation)`` in N, N, N m, N. Grid layout and
+    equations: module docstring. No input validation (use :func:`solve_patch` from Python).
+    """
+    return _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
+                       poisson, method_code, bound_code, px, py, slip_x, slip_y, pressure,
+                       strip_y, strip_dx, _TABLE)
+
+
+@njit(cache=True)
+def _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                method_code, bound_code, px, py, slip_x, slip_y, pressure, strip_y, strip_dx,
+                table):
+    """Body of :func:`patch_cells_nb`; ``table`` is the Kalker table (passed explicitly so that
+    parallel callers can be cached)."""
+    ny, nx = px.shape
+    pi = math.pi
+    G = shear_modulus
+    nu = poisson
+    aob = a / b
+    c11, c22, c23 = _kalker_c123(aob, nu, table)
+    L1 = 8.0 * a / (3.0 * c11 * G)
+    L2 = 8.0 * a / (3.0 * c22 * G)
+    L3 = pi * a * math.sqrt(aob) / (4.0 * c23 * G)
+    p0 = 1.5 * normal_force / (pi * a * b)
+    parabolic = bound_code == BOUND_PARABOLIC
+    if parabolic:
+        pscale = 2.0 * normal_force / (pi * a * b)
+    else:
+        pscale = p0
+    fastrip = method_code == METHOD_FASTRIP
+    xi_p = 0.0
+    eta_p = 0.0
+    phi_p = 0.0
+    if fastrip:
+        kfac = 2.0 * (1.0 - nu) * G / (pi * pi * mu * p0)
+        xi_p = -kfac * c11 * creepage_x
+        eta_p = -kfac * c22 * creepage_y
+        phi_p = -3.0 * G * math.sqrt(a * b) * c23 * spin / (2.0 * pi * mu * p0)
+    wx0 = creepage_x / L1
+    wy0 = creepage_y / L2
+    wsp = spin / L3
+    dy = 2.0 * b / ny
+    inva2 = 1.0 / (a * a)
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    diss = 0.0
+    mup0a = mu * p0 / a
+    for j in range(ny):
+        y = -b + (j + 0.5) * dy
+        r = 1.0 - (y / b) * (y / b)
+        aj = a * math.sqrt(r)
+        dxj = 2.0 * aj / nx
+        strip_y[j] = y
+        strip_dx[j] = dxj
+        incx = (wx0 - wsp * y) * dxj
+        inc_y0 = wy0 * dxj
+        inc_ys = wsp * dxj
+        l1dx = L1 / dxj
+        l2dx = L2 / dxj
+        pxp = 0.0
+        pyp = 0.0
+        # FASTSIM pass, leading -> trailing edge
+        for i in range(nx):
+            x = aj - (i + 0.5) * dxj
+            q = r - x * x * inva2
+            if q < 0.0:
+                q = 0.0
+            if parabolic:
+                pz = pscale * q
+            else:
+                pz = pscale * math.sqrt(q)
+            pressure[j, i] = pz
+            tx = pxp - incx
+            ty = pyp - inc_y0 - inc_ys * x
+            g = mu * pz
+            t2 = tx * tx + ty * ty
+            if t2 > g * g:
+                sc = g / math.sqrt(t2)
+                qx = tx * sc
+                qy = ty * sc
+                slip_x[j, i] = l1dx * (qx - tx)
+                slip_y[j, i] = l2dx * (qy - ty)
+            else:
+                qx = tx
+                qy = ty
+                slip_x[j, i] = 0.0
+                slip_y[j, i] = 0.0
+            px[j, i] = qx
+            py[j, i] = qy
+            pxp = qx
+            pyp = qy
+        if fastrip:
+            dd, kap, lam, lamp, full = _strip_theory(a, nu, xi_p, eta_p, phi_p, y, aj)
+            if not full:
+                xlim = 2.0 * dd - aj
+                ad = aj - dd
+                for i in range(nx):
+                    x = aj - (i + 0.5) * dxj
+                    if x <= xlim:
+                        break
+                    sq_cnt = math.sqrt(max(0.0, aj * aj - x * x))
+                    xd = x - dd
+                    sq_adh = math.sqrt(max(0.0, ad * ad - xd * xd))
+                    qx = mup0a * kap * (sq_cnt - sq_adh)
+                    qy = mup0a * (lam * sq_cnt - lamp * sq_adh)
+                    g = mu * pressure[j, i]
+                    t2 = qx * qx + qy * qy
+                    if t2 > g * g:
+                        sc = g / math.sqrt(t2)
+                        qx *= sc
+                        qy *= sc
+                    px[j, i] = qx
+                    py[j, i] = qy
+                    slip_x[j, i] = 0.0
+                    slip_y[j, i] = 0.0
+        # totals of the strip
+        sfx = 0.0
+        sfy = 0.0
+        smz = 0.0
+        sds = 0.0
+        for i in range(nx):
+            x = aj - (i + 0.5) * dxj
+            qx = px[j, i]
+            qy = py[j, i]
+            sfx += qx
+            sfy += qy
+            smz += x * qy - y * qx
+            sx = slip_x[j, i]
+            sy = slip_y[j, i]
+            if sx != 0.0 or sy != 0.0:
+                sds += math.sqrt((qx * qx + qy * qy) * (sx * sx + sy * sy))
+        da = dxj * dy
+        fx += sfx * da
+        fy += sfy * da
+        mz += smz * da
+        diss += sds * da
+    return fx, fy, mz, diss
+
+
+@njit(cache=True)
+def patch_totals_nb(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                    method_code, bound_code, px, py, slip_x, slip_y, pressure, strip_y, strip_dx,
+                    strip_diss):
+    """As :func:`patch_cells_nb`, and also fills ``strip_diss`` (ny,) with the per-strip
+    dissipation ``sum_i |q||s| dx_j dy`` (N)."""
+    return _patch_totals_core(a, b, normal_force, creepage_x, creepage_y, spin, mu,
+                              shear_modulus, poisson, method_code, bound_code, px, py, slip_x,
+                              slip_y, pressure, strip_y, strip_dx, strip_diss, _TABLE)
+
+
+@njit(cache=True)
+def _patch_totals_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
+                       poisson, method_code, bound_code, px, py, slip_x, slip_y, pressure,
+                       strip_y, strip_dx, strip_diss, table):
+    res = _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
+                      poisson, method_code, bound_code, px, py, slip_x, slip_y, pressure,
+                      strip_y, strip_dx, table)
+    ny, nx = px.shape
+    dy = 2.0 * b / ny
+    for j in range(ny):
+        s = 0.0
+        for i in range(nx):
+            sx = slip_x[j, i]
+            sy = slip_y[j, i]
+            if sx != 0.0 or sy != 0.0:
+                qx = px[j, i]
+                qy = py[j, i]
+                s += math.sqrt((qx * qx + qy * qy) * (sx * sx + sy * sy))
+        strip_diss[j] = s * strip_dx[j] * dy
+    return res
+
+
+@njit(cache=True, parallel=True)
+def _solve_many(a, b, fn, cx, cy, sp, mu, G, nu, method_code, bound_code, nx, ny, want_strips,
+                out, strip_y_out, strip_d_out, table, nthreads):
+    m = a.shape[0]
+    nblk = min(m, 4 * nthreads)
+    if nblk < 1:
+        return
+    per = (m + nblk - 1) // nblk
+    for blk in prange(nblk):
+        px = np.empty((ny, nx))
+        py = np.empty((ny, nx))
+        sx = np.empty((ny, nx))
+        sy = np.empty((ny, nx))
+        pz = np.empty((ny, nx))
+        syv = np.empty(ny)
+        sdx = np.empty(ny)
+        sdiss = np.empty(ny)
+        i0 = blk * per
+        i1 = min(m, i0 + per)
+        for k in range(i0, i1):
+            if want_strips:
+                r = _patch_totals_core(a[k], b[k], fn[k], cx[k], cy[k], sp[k], mu[k], G[k], nu[k],
+                                       method_code, bound_code, px, py, sx, sy, pz, syv, sdx,
+                                       sdiss, table)
+                for j in range(ny):
+                    strip_y_out[k, j] = syv[j]
+                    strip_d_out[k, j] = sdiss[j]
+            else:
+                r = _patch_core(a[k], b[k], fn[k], cx[k], cy[k], sp[k], mu[k], G[k], nu[k],
+                                method_code, bound_code, px, py, sx, sy, pz, syv, sdx, table)
+            out[0, k] = r[0]
+            out[1, k] = r[1]
+            out[2, k] = r[2]
+            out[3, k] = r[3]
+
+
+# ---------------------------------------------------------------------------------------------
+# Python API
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PatchResult:
+    """Result of :func:`solve_patch` (SI). Totals ``fx, fy`` (N), ``mz`` (N m), ``dissipation`` (N);
+    cell arrays (ny, nx): ``px, py`` (Pa), ``slip_x, slip_y`` (-), ``pressure`` (Pa), ``x`` (m, cell
+    centres), ``in_slip`` (bool); strip arrays (ny,): ``y`` (m, strip centres), ``dx`` (m);
+    ``dy`` (m)."""
+
+    fx: float
+    fy: float
+    mz: float
+    dissipation: float
+    px: np.ndarray
+    py: np.ndarray
+    slip_x: np.ndarray
+    slip_y: np.ndarray
+    pressure: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    dx: np.ndarray
+    dy: float
+    in_slip: np.ndarray
+
+
+@dataclass(frozen=True)
+class PatchesResult:
+    """Result of :func:`solve_patches`: arrays (M,) ``fx, fy`` (N), ``mz`` (N m), ``dissipation``
+    (N); with ``strip_reductions=True`` also ``strip_y`` (M, ny, m) and ``strip_dissipation``
+    (M, ny, N: per-strip sum of |q||s| dA), else None."""
+
+    fx: np.ndarray
+    fy: np.ndarray
+    mz: np.ndarray
+    dissipation: np.ndarray
+    strip_y: np.ndarray | None = None
+    strip_dissipation: np.ndarray | None = None
+
+
+def _codes(method, bound, grid):
+    if method not in _METHODS:
+        raise ContactError(f"method: must be one of {sorted(_METHODS)}, got {method!r}")
+    if bound not in _BOUNDS:
+        raise ContactError(f"bound: must be one of {sorted(_BOUNDS)}, got {bound!r}")
+    try:
+        nx, ny = (int(v) for v in grid)
+    except (TypeError, ValueError) as exc:
+        raise ContactError(f"grid: must be a pair (nx, ny) of integers, got {grid!r}") from exc
+    if nx < 1 or ny < 1 or nx * ny > 10_000_000:
+        raise ContactError(f"grid: nx, ny must be >= 1 (and nx*ny <= 1e7), got {grid!r}")
+    return _METHODS[method], _BOUNDS[bound], nx, ny
+
+
+_POSITIVE = ("a", "b", "normal_force", "mu", "shear_modulus")
+
+
+def _validate(values: dict) -> None:
+    """values: name -> float64 array. Raise ContactError naming the first bad argument."""
+    for name, v in values.items():
+        bad = ~np.isfinite(v)
+        if np.any(bad):
+            raise ContactError(f"{name}: must be finite (got {v[bad].ravel()[0]})")
+    for name in _POSITIVE:
+        v = values[name]
+        if np.any(v <= 0.0):
+            raise ContactError(f"{name}: must be > 0 (got {v[v <= 0.0].ravel()[0]})")
+    nu = values["poisson"]
+    if np.any((nu < 0.0) | (nu >= 0.5)):
+        raise ContactError("poisson: must be in [0, 0.5)")
+
+
+def solve_patch(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                method="fastrip", grid=(50, 50), bound="elliptic") -> PatchResult:
+    """Solve one Hertzian patch with FASTSIM or FaStrip (SI units, conventions: module docstring).
+
+    ``a`` (rolling direction), ``b`` semi-axes (m); ``normal_force`` (N); creepages (-);
+    ``spin`` (1/m); ``mu`` (-); ``shear_modulus`` (Pa); ``poisson`` (-);
+    ``method`` in {"fastsim", "fastrip"}; ``grid=(nx, ny)``; ``bound`` in {"elliptic", "parabolic"}.
+    Raises :class:`ContactError` naming the argument for non-positive a, b, normal_force, mu,
+    shear_modulus, poisson outside [0, 0.5) or any non-finite value.
+    """
+    mcode, bcode, nx, ny = _codes(method, bound, grid)
+    names = ("a", "b", "normal_force", "creepage_x", "creepage_y", "spin", "mu", "shear_modulus",
+             "poisson")
+    vals = {}
+    for name, v in zip(names, (a, b, normal_force, creepage_x, creepage_y, spin, mu,
+                               shear_modulus, poisson)):
+        arr = np.asarray(v, dtype=np.float64)
+        if arr.ndim != 0:
+            raise ContactError(f"{name}: solve_patch takes scalars (use solve_patches for arrays)")
+        vals[name] = arr.reshape(1)
+    _validate(vals)
+    f = {k: float(v[0]) for k, v in vals.items()}
+    px = np.empty((ny, nx))
+    py = np.empty((ny, nx))
+    sx = np.empty((ny, nx))
+    sy = np.empty((ny, nx))
+    pz = np.empty((ny, nx))
+    strip_y = np.empty(ny)
+    strip_dx = np.empty(ny)
+    fx, fy, mz, diss = patch_cells_nb(f["a"], f["b"], f["normal_force"], f["creepage_x"],
+                                      f["creepage_y"], f["spin"], f["mu"], f["shear_modulus"],
+                                      f["poisson"], mcode, bcode, px, py, sx, sy, pz, strip_y,
+                                      strip_dx)
+    aj = 0.5 * nx * strip_dx
+    x = aj[:, None] - (np.arange(nx)[None, :] + 0.5) * strip_dx[:, None]
+    in_slip = (sx != 0.0) | (sy != 0.0)
+    return PatchResult(fx, fy, mz, diss, px, py, sx, sy, pz, x, strip_y, strip_dx,
+                       2.0 * f["b"] / ny, in_slip)
+
+
+def solve_patches(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                  method="fastrip", grid=(50, 50), bound="elliptic", strip_reductions=False,
+                  chunk_size=262_144) -> PatchesResult:
+    """Solve M Hertzian patches (arguments broadcast to shape (M,), SI units, same meaning as in
+    :func:`solve_patch`). Compiled (numba, cache=True), parallel over patches with per-thread
+    scratch cells, so the working memory is O(threads * nx * ny) plus O(chunk_size) for the
+    contiguous input copies; outputs are O(M) (O(M ny) with ``strip_reductions``).
+
+    Returns :class:`PatchesResult` with totals fx, fy (N), mz (N m), dissipation (N) and, if
+    ``strip_reductions``, the strip centres ``strip_y`` (M, ny) and per-strip dissipation
+    (M, ny). Raises :class:`ContactError` naming the first invalid argument.
+    """
+    mcode, bcode, nx, ny = _codes(method, bound, grid)
+    names = ("a", "b", "normal_force", "creepage_x", "creepage_y", "spin", "mu", "shear_modulus",
+             "poisson")
+    try:
+        arrs = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in
+                                     (a, b, normal_force, creepage_x, creepage_y, spin, mu,
+                                      shear_modulus, poisson)))
+    except ValueError as exc:
+        raise ContactError(f"arguments: shapes do not broadcast ({exc})") from exc
+    shape = arrs[0].shape
+    if len(shape) > 1:
+        raise ContactError(f"arguments: must be scalars or 1-D arrays, got shape {shape}")
+    m = int(np.prod(shape)) if shape else 1
+    arrs = [v.reshape(m) for v in arrs]
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ContactError(f"chunk_size: must be >= 1, got {chunk_size}")
+    out = np.empty((4, m))
+    strip_y = np.empty((m, ny)) if strip_reductions else np.empty((0, ny))
+    strip_d = np.empty((m, ny)) if strip_reductions else np.empty((0, ny))
+    for s in range(0, m, chunk_size):
+        e = min(m, s + chunk_size)
+        part = [np.ascontiguousarray(v[s:e]) for v in arrs]
+        _validate(dict(zip(names, part)))
+        o = np.empty((4, e - s))
+        if strip_reductions:
+            sy_c = np.empty((e - s, ny))
+            sd_c = np.empty((e - s, ny))
+        else:
+            sy_c = np.empty((0, ny))
+            sd_c = np.empty((0, ny))
+        _solve_many(*part, mcode, bcode, nx, ny, bool(strip_reductions), o, sy_c, sd_c, _TABLE,
+                    numba.get_num_threads())
+        out[:, s:e] = o
+        if strip_reductions:
+            strip_y[s:e] = sy_c
+            strip_d[s:e] = sd_c
+    return PatchesResult(out[0], out[1], out[2], out[3],
+                         strip_y if strip_reductions else None,
+                         strip_d if strip_reductions else None)

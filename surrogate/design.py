@@ -1,0 +1,194 @@
+"""Sampling designs over a box of inputs: full grid, uniform design, Latin hypercube, explicit list.
+
+All designs are returned in *physical* units as an array of shape ``(n, d)``; ``bounds`` is an
+array-like of shape ``(d, 2)`` with ``[lower, upper]`` per input (``lower < upper``).
+
+* ``full_grid``    — full-factorial grid with given levels per input (the paper's 12 × 6 training
+  set: a = 0.94…1.05 step 0.01, k_outer = 298…798 kN/m step 100; the paper calls it a "uniform
+  experimental design", but it is a full-factorial grid). First input varies slowest (row order of
+  the paper's Table 3).
+* ``uniform_design`` — a good-lattice-point uniform design (Fang & Wang): power generator
+  ``h = (1, g, g², …) mod n`` with ``gcd(g, n) = 1`` chosen to minimise the centred L2
+  discrepancy; ``x_kj = ((k·h_j mod n) + 0.5)/n`` (with ``k·h_j mod n`` taken in 1…n, minus 1).
+  Deterministic; ``seed`` only breaks ties by a random cyclic shift when given.
+* ``latin_hypercube`` — SMT's ``LHS`` sampler (criterion ``ese`` by default) with a seed.
+* ``explicit_points`` — a user list, checked to lie inside the bounds.
+"""
+from __future__ import annotations
+
+from math import gcd
+
+import numpy as np
+
+from .errors import SurrogateError
+
+DESIGNS = ("full", "uniform", "lhs", "explicit")
+LHS_CRITERIA = ("center", "maximin", "centermaximin", "correlation", "ese")
+
+
+def check_bounds(bounds) -> np.ndarray:
+    """Return ``bounds`` as a float array (d, 2); :class:`SurrogateError` if malformed."""
+    try:
+        b = np.asarray(bounds, dtype=float)
+    except (TypeError, ValueError):
+        raise SurrogateError(f"bounds must be numbers [[lower, upper], ...], got {bounds!r}") from None
+    if b.ndim == 1 and b.size == 2:
+        b = b.reshape(1, 2)
+    if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] < 1:
+        raise SurrogateError(f"bounds must have shape (n_inputs, 2), got {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise SurrogateError("bounds must be finite")
+    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
+    if bad.size:
+        j = bad[0]
+        raise SurrogateError(f"bounds of input {j}: lower {b[j, 0]:g} must be < upper {b[j, 1]:g}")
+    return b
+
+
+def bounds_from_data(X) -> np.ndarray:
+    """Smallest box containing the sample ``X`` (n, d): ``[[min, max], ...]``."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    b = np.column_stack([X.min(axis=0), X.max(axis=0)])
+    flat = np.flatnonzero(b[:, 0] >= b[:, 1])
+    if flat.size:
+        raise SurrogateError(f"input {flat[0]} takes a single value {b[flat[0], 0]:g} in the "
+                             f"samples: it cannot be an input of the surrogate")
+    return b
+
+
+def to_unit(x, bounds) -> np.ndarray:
+    """Map physical ``x`` (n, d) to the unit box: ``u = (x − lower)/(upper − lower)``."""
+    b = check_bounds(bounds)
+    return (np.atleast_2d(np.asarray(x, dtype=float)) - b[:, 0]) / (b[:, 1] - b[:, 0])
+
+
+def from_unit(u, bounds) -> np.ndarray:
+    """Inverse of :func:`to_unit`: ``x = lower + u·(upper − lower)``."""
+    b = check_bounds(bounds)
+    return b[:, 0] + np.atleast_2d(np.asarray(u, dtype=float)) * (b[:, 1] - b[:, 0])
+
+
+def _positive_int(value, what: str, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise SurrogateError(f"{what} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def full_grid(bounds, levels) -> np.ndarray:
+    """Full-factorial grid: ``levels`` points per input (int for all, or one int per input),
+    equally spaced from lower to upper bound inclusive; first input varies slowest."""
+    b = check_bounds(bounds)
+    d = b.shape[0]
+    lv = [levels] * d if np.isscalar(levels) else list(levels)
+    if len(lv) != d:
+        raise SurrogateError(f"full grid: {len(lv)} level counts for {d} inputs")
+    lv = [_positive_int(v, "full grid levels", 2) for v in lv]
+    axes = [np.linspace(b[j, 0], b[j, 1], lv[j]) for j in range(d)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.column_stack([m.ravel() for m in mesh])
+
+
+def centered_l2_discrepancy(u) -> float:
+    """Centred L2 discrepancy CD2 (Hickernell 1998) of points ``u`` (n, d) in the unit box.
+
+    ``CD2² = (13/12)^d − (2/n) Σ_k Π_j (1 + ½|u−½| − ½|u−½|²)
+    + (1/n²) Σ_k Σ_l Π_j (1 + ½|u_k−½| + ½|u_l−½| − ½|u_k−u_l|)``; smaller is more uniform.
+    """
+    u = np.atleast_2d(np.asarray(u, dtype=float))
+    n, d = u.shape
+    z = np.abs(u - 0.5)
+    t1 = (13.0 / 12.0) ** d
+    t2 = 2.0 / n * np.sum(np.prod(1 + 0.5 * z - 0.5 * z**2, axis=1))
+    diff = np.abs(u[:, None, :] - u[None, :, :])
+    t3 = np.sum(np.prod(1 + 0.5 * z[:, None, :] + 0.5 * z[None, :, :] - 0.5 * diff, axis=2)) / n**2
+    return float(np.sqrt(max(t1 - t2 + t3, 0.0)))
+
+
+def uniform_design(bounds, n: int, seed: int | None = None) -> np.ndarray:
+    """Good-lattice-point uniform design with ``n`` runs (power generator, minimum CD2).
+
+    Each input takes the ``n`` levels ``(i + 0.5)/n`` (i = 0…n−1) of the unit box exactly once,
+    mapped to ``bounds``. With ``seed`` the lattice is cyclically shifted per input at random
+    (a randomised uniform design, still one point per level); without it the design is
+    deterministic.
+    """
+    b = check_bounds(bounds)
+    n = _positive_int(n, "uniform design size", 2)
+    d = b.shape[0]
+    k = np.arange(1, n + 1)
+    best, best_u = np.inf, None
+    for g in range(1, n):
+        if gcd(g, n) != 1:
+            continue
+        h = np.array([pow(g, j, n) for j in range(d)])
+        if len(set(h.tolist())) < d:  # two identical columns: degenerate lattice
+            continue
+        lat = (np.outer(k, h) % n)  # values in 0..n-1, each exactly once per column
+        u = (lat + 0.5) / n
+        cd = centered_l2_discrepancy(u)
+        if cd < best - 1e-15:
+            best, best_u = cd, u
+    if best_u is None:  # n too small for d distinct generators: fall back to a plain lattice
+        best_u = (np.outer(k, np.ones(d, dtype=int)) % n + 0.5) / n
+    if seed is not None:
+        rng = np.random.default_rng(seed)
+        shift = rng.integers(0, n, size=d)
+        best_u = ((np.round(best_u * n - 0.5) + shift) % n + 0.5) / n
+    return from_unit(best_u, b)
+
+
+def latin_hypercube(bounds, n: int, seed: int | None = 0, criterion: str = "ese") -> np.ndarray:
+    """Latin hypercube of ``n`` points with SMT's ``LHS`` (``criterion``, ``seed``)."""
+    from smt.sampling_methods import LHS
+
+    b = check_bounds(bounds)
+    n = _positive_int(n, "Latin hypercube size", 2)
+    if criterion not in LHS_CRITERIA:
+        raise SurrogateError(f"LHS criterion must be one of {', '.join(LHS_CRITERIA)}, got {criterion!r}")
+    if seed is not None:
+        seed = _positive_int(seed, "seed", 0)
+    sampler = LHS(xlimits=b, criterion=criterion, seed=seed)
+    return np.asarray(sampler(n), dtype=float)
+
+
+def explicit_points(bounds, points, *, tol: float = 1e-12) -> np.ndarray:
+    """A user list of points (m, d), checked to be finite and inside ``bounds`` (relative ``tol``)."""
+    b = check_bounds(bounds)
+    try:
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+    except (TypeError, ValueError):
+        raise SurrogateError("explicit design: points must be numbers") from None
+    if p.shape[1] != b.shape[0] or p.shape[0] < 1:
+        raise SurrogateError(f"explicit design: points have shape {p.shape}, expected (m, {b.shape[0]})")
+    if not np.all(np.isfinite(p)):
+        i = int(np.flatnonzero(~np.all(np.isfinite(p), axis=1))[0])
+        raise SurrogateError(f"explicit design: point {i} is not finite")
+    span = b[:, 1] - b[:, 0]
+    out = (p < b[:, 0] - tol * span) | (p > b[:, 1] + tol * span)
+    if out.any():
+        i, j = map(int, np.argwhere(out)[0])
+        raise SurrogateError(f"explicit design: point {i}, input {j}: {p[i, j]:g} outside "
+                             f"[{b[j, 0]:g}, {b[j, 1]:g}]")
+    return p.copy()
+
+
+def make_design(kind: str, bounds, *, n: int | None = None, levels=None, seed: int | None = None,
+                points=None, criterion: str = "ese") -> np.ndarray:
+    """Dispatch on ``kind`` ∈ {full, uniform, lhs, explicit} (see the module docstring)."""
+    if kind == "full":
+        if levels is None:
+            raise SurrogateError("full grid design needs levels")
+        return full_grid(bounds, levels)
+    if kind == "uniform":
+        if n is None:
+            raise SurrogateError("uniform design needs n")
+        return uniform_design(bounds, n, seed=seed)
+    if kind == "lhs":
+        if n is None:
+            raise SurrogateError("Latin hypercube design needs n")
+        return latin_hypercube(bounds, n, seed=seed, criterion=criterion)
+    if kind == "explicit":
+        if points is None:
+            raise SurrogateError("explicit design needs points")
+        return explicit_points(bounds, points)
+    raise SurrogateError(f"design must be one of {', '.join(DESIGNS)}, got {kind!r}")
