@@ -406,3 +406,18 @@ def rail_by_name(name: str, inclination="1/40") -> RailProfile:
                            note="60E2 head geometry is not in the reference material: 60E1 geometry "
                                 "is used. Give the measured 60E2 head with --rail-file to use it.")
     raise ProfileError(f"unknown rail profile name '{name}' (known: 60E1, UIC60, 60E2)")
+
+
+def incline(rail: RailProfile, angle: float) -> RailProfile:
+    """Rotate a rail profile by a further inclination ``angle`` [rad] (running surface falling
+    towards the track centre) and move its highest point back to (0, 0)."""
+    if angle == 0.0:
+        return rail
+    c, s = math.cos(angle), math.sin(angle)
+    y = rail.y * c - rail.z * s
+    z = rail.y * s + rail.z * c
+    if np.any(np.diff(y) <= 0):
+        raise ProfileError(f"inclining '{rail.name}' by {angle:.4f} rad makes its flank overhang", rail.source)
+    i = int(np.argmax(z))
+    return RailProfile(y - y[i], z - z[i], f"{rail.name} +1:{1 / math.tan(angle):g}",
+                       rail.inclination_rad + angle, rail.source, rail.note)

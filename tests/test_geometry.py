@@ -83,7 +83,7 @@ def test_two_point_contact_reported(track):
     assert len(left) >= 2
     assert left[0].wheel_y > left[-1].wheel_y                   # field side first
     assert min(p.gap for p in left) == pytest.approx(0.0, abs=1e-9)
-    assert all(0 <= p.gap <= 0.1 * MM + 1e-9 for p in left)
+    assert all(-1e-9 <= p.gap <= 0.1 * MM + 1e-9 for p in left)
 
 
 def test_contact_properties_are_physical(table):

@@ -1,0 +1,74 @@
+"""``railwear geometry``: wheelset–track contact geometry and EN 15302 conicity report."""
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+
+from contact.errors import ProfileError
+from contact.geometry import FLANGE_BACK_SPACING, NOMINAL_GAUGE, NOMINAL_RADIUS, WheelsetTrack
+from contact.profile_io import load_profile
+from contact.profiles import incline, parse_inclination, rail_by_name, s1002_scaled, wheel_by_name
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("geometry", help="contact-point chart, rolling-radius difference and conicity",
+                       description="Rigid contact geometry of a wheelset on track: contact points for "
+                                   "y = -10 ... +10 mm, the rolling-radius difference and the EN 15302 "
+                                   "equivalent conicity. Lengths on the command line in metres (gauge, "
+                                   "flange back) as written; report in mm.")
+    p.add_argument("--wheel", default="S1002", help="wheel profile name: S1002 or S1002Axxx (default S1002)")
+    p.add_argument("--a", type=float, default=None, help="profile factor a in [0.90, 1.10] (overrides --wheel)")
+    p.add_argument("--wheel-file", type=Path, help="wheel profile file (.prw or two-column CSV in mm)")
+    p.add_argument("--rail", default="60E1", help="rail name: 60E1/UIC60 or 60E2 (60E1 geometry) (default 60E1)")
+    p.add_argument("--inclination", default=None,
+                   help="rail inclination, e.g. 1/40, 1/20, inf (default 1/40; with --rail-file the file "
+                        "is used as it is unless this is given, trap T2)")
+    p.add_argument("--rail-file", type=Path, help="rail profile file (.prr or two-column CSV in mm)")
+    p.add_argument("--gauge", type=float, default=NOMINAL_GAUGE, help="track gauge [m] (default 1.435)")
+    p.add_argument("--curve-radius", type=float, default=None, help="curve radius [m] for the gauge widening of paper Eq. (1)")
+    p.add_argument("--flange-back", type=float, default=FLANGE_BACK_SPACING, help="flange-back spacing [m] (default 1.360)")
+    p.add_argument("--radius", type=float, default=NOMINAL_RADIUS, help="nominal rolling radius [m] (default 0.46)")
+    p.add_argument("--out", type=Path, default=Path("out"), help="folder for the default figure (default out/)")
+    p.add_argument("--plot", type=Path, help="figure file (PNG); default OUT/geometry_<wheel>_<rail>.png")
+    p.add_argument("--json", type=Path, help="write the numbers as JSON here")
+    p.set_defaults(func=run)
+
+
+def _wheel(args):
+    if args.wheel_file is not None:
+        return load_profile(args.wheel_file, "wheel")
+    if args.a is not None:
+        return s1002_scaled(args.a)
+    return wheel_by_name(args.wheel)
+
+
+def _rail(args):
+    if args.rail_file is not None:
+        rail = load_profile(args.rail_file, "rail")
+        return incline(rail, parse_inclination(args.inclination)) if args.inclination else rail
+    return rail_by_name(args.rail, args.inclination or "1/40")
+
+
+def run(args: argparse.Namespace) -> int:
+    from cases.geometry_report import GeometryReport
+
+    for name in ("gauge", "flange_back", "radius"):
+        v = getattr(args, name)
+        if not math.isfinite(v):
+            raise ProfileError(f"--{name.replace('_', '-')} = {v} is not a finite number")
+    wheel, rail = _wheel(args), _rail(args)
+    track = WheelsetTrack(wheel, rail, gauge=args.gauge, curve_radius=args.curve_radius,
+                          flange_back=args.flange_back, nominal_radius=args.radius)
+    report = GeometryReport.compute(track)
+    for line in report.summary_lines():
+        print(line)
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"geometry_{wheel.name}_{rail.name}")
+    plot = args.plot or (args.out / f"{stem}.png")
+    report.plot(plot)
+    print(f"figure: {plot}")
+    if args.json:
+        report.write_json(args.json)
+        print(f"numbers: {args.json}")
+    return 0
