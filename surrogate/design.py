@@ -8,9 +8,9 @@ array-like of shape ``(d, 2)`` with ``[lower, upper]`` per input (``lower < uppe
   experimental design", but it is a full-factorial grid). First input varies slowest (row order of
   the paper's Table 3).
 * ``uniform_design`` — a good-lattice-point uniform design (Fang & Wang): power generator
-  ``h = (1, g, g², …) mod n`` with ``gcd(g, n) = 1`` chosen to minimise the centred L2
-  discrepancy; ``x_kj = ((k·h_j mod n) + 0.5)/n`` (with ``k·h_j mod n`` taken in 1…n, minus 1).
-  Deterministic; ``seed`` only breaks ties by a random cyclic shift when given.
+  ``h = (1, g, g², …) mod n`` with ``gcd(g, n) = 1`` and cyclic column shifts chosen to minimise
+  the centred L2 discrepancy (Hickernell's CD2). Deterministic for small designs; large ones
+  search a seeded random subset of the shifts.
 * ``latin_hypercube`` — SMT's ``LHS`` sampler (criterion ``ese`` by default) with a seed.
 * ``explicit_points`` — a user list, checked to lie inside the bounds.
 """
@@ -104,36 +104,43 @@ def centered_l2_discrepancy(u) -> float:
     return float(np.sqrt(max(t1 - t2 + t3, 0.0)))
 
 
-def uniform_design(bounds, n: int, seed: int | None = None) -> np.ndarray:
-    """Good-lattice-point uniform design with ``n`` runs (power generator, minimum CD2).
+def uniform_design(bounds, n: int, seed: int | None = 0, max_shifts: int | None = None
+                   ) -> np.ndarray:
+    """Good-lattice-point uniform design with ``n`` runs, minimum centred L2 discrepancy.
 
-    Each input takes the ``n`` levels ``(i + 0.5)/n`` (i = 0…n−1) of the unit box exactly once,
-    mapped to ``bounds``. With ``seed`` the lattice is cyclically shifted per input at random
-    (a randomised uniform design, still one point per level); without it the design is
-    deterministic.
+    Candidates: power generators ``h = (1, g, g², …) mod n`` with ``gcd(g, n) = 1`` (distinct
+    columns), each column cyclically shifted, ``u_kj = (((k·h_j + s_j) mod n) + 0.5)/n``; all shift
+    vectors are tried when ``n^d ≤ max_shifts``, otherwise ``max_shifts`` shift vectors drawn with
+    ``seed`` (default ``max_shifts``: a budget of about 4·10⁷ discrepancy terms in total)
+    (so the design is reproducible for a given seed, and deterministic for small designs
+    whatever the seed). Each input takes each of the ``n`` levels ``(i + 0.5)/n`` exactly once.
     """
     b = check_bounds(bounds)
     n = _positive_int(n, "uniform design size", 2)
     d = b.shape[0]
+    gens = [g for g in range(1, n) if gcd(g, n) == 1] or [1]
+    if max_shifts is None:
+        max_shifts = max(16, int(4e7 / (len(gens) * n * n * d)))
+    max_shifts = _positive_int(max_shifts, "max_shifts", 1)
+    if n ** d <= max_shifts:
+        shifts = full_grid([[0, n - 1]] * d, n).round().astype(int)
+    else:
+        rng = np.random.default_rng(None if seed is None else _positive_int(seed, "seed", 0))
+        shifts = np.vstack([np.zeros((1, d), dtype=int), rng.integers(0, n, size=(max_shifts - 1, d))])
     k = np.arange(1, n + 1)
     best, best_u = np.inf, None
-    for g in range(1, n):
-        if gcd(g, n) != 1:
-            continue
+    for g in gens:
         h = np.array([pow(g, j, n) for j in range(d)])
-        if len(set(h.tolist())) < d:  # two identical columns: degenerate lattice
+        if len(set(h.tolist())) < d and len(gens) > 1:  # identical columns: degenerate lattice
             continue
-        lat = (np.outer(k, h) % n)  # values in 0..n-1, each exactly once per column
-        u = (lat + 0.5) / n
-        cd = centered_l2_discrepancy(u)
-        if cd < best - 1e-15:
-            best, best_u = cd, u
-    if best_u is None:  # n too small for d distinct generators: fall back to a plain lattice
+        lat = np.outer(k, h) % n
+        for s in shifts:
+            u = ((lat + s) % n + 0.5) / n
+            cd = centered_l2_discrepancy(u)
+            if cd < best - 1e-15:
+                best, best_u = cd, u
+    if best_u is None:  # n too small for d distinct columns: plain shifted lattice
         best_u = (np.outer(k, np.ones(d, dtype=int)) % n + 0.5) / n
-    if seed is not None:
-        rng = np.random.default_rng(seed)
-        shift = rng.integers(0, n, size=d)
-        best_u = ((np.round(best_u * n - 0.5) + shift) % n + 0.5) / n
     return from_unit(best_u, b)
 
 

@@ -121,7 +121,7 @@ def _toy(n_side=4):
 
 def test_loo_refit_small_table():
     X, y = _toy(4)
-    sm = KrigingSurrogate(n_start=3).fit(X, y)
+    sm = KrigingSurrogate(n_start=2).fit(X, y)
     refit, closed = sm.loo("refit"), sm.loo()
     assert np.all(np.isfinite(refit.residuals)) and refit.rmse > 0
     assert 0.2 < refit.rmse / closed.rmse < 5.0
@@ -132,7 +132,8 @@ def test_loo_refit_small_table():
 @pytest.mark.parametrize("poly", ["constant", "linear"])
 @pytest.mark.parametrize("corr", ["squar_exp", "matern52", "matern32"])
 def test_options_fit_table3(table3, table4, poly, corr):
-    sm = KrigingSurrogate.from_table(table3, ["a", "k_outer"], "wear_area", poly=poly, corr=corr)
+    sm = KrigingSurrogate.from_table(table3, ["a", "k_outer"], "wear_area", poly=poly, corr=corr,
+                                    n_start=4)  # same θ as the default 10 starts, faster
     X, _, ksm = point_arrays(table4, ["a", "k_outer"], "wear_area_ksm")
     val = sm.validate(X, ksm)
     assert np.all(np.abs(val.error_percent) < 6.0)  # measured worst: 5.6 % (matern32, linear)
@@ -142,8 +143,8 @@ def test_options_fit_table3(table3, table4, poly, corr):
 
 def test_fit_is_reproducible():
     X, y = _toy(4)
-    a = KrigingSurrogate(seed=7).fit(X, y)
-    b = KrigingSurrogate(seed=7).fit(X, y)
+    a = KrigingSurrogate(seed=7, n_start=3).fit(X, y)
+    b = KrigingSurrogate(seed=7, n_start=3).fit(X, y)
     np.testing.assert_array_equal(a.theta, b.theta)
 
 
@@ -193,15 +194,16 @@ def test_uniform_design():
     u = to_unit(d, BOUNDS)
     assert np.all((u > 0) & (u < 1)) and _one_per_stratum(u, 13)
     np.testing.assert_array_equal(d, uniform_design(BOUNDS, 13))  # deterministic
-    shifted = uniform_design(BOUNDS, 13, seed=5)
-    np.testing.assert_array_equal(shifted, uniform_design(BOUNDS, 13, seed=5))
-    assert _one_per_stratum(to_unit(shifted, BOUNDS), 13)
-    # more uniform than random Latin hypercubes (centred L2 discrepancy)
-    cd_lhs = [centered_l2_discrepancy(to_unit(latin_hypercube(BOUNDS, 13, seed=s,
-                                                              criterion="center"), BOUNDS))
-              for s in range(5)]
+    np.testing.assert_array_equal(d, uniform_design(BOUNDS, 13, seed=5))  # exhaustive search
+    # large design: seeded subset of the shifts, reproducible for a seed
+    big = uniform_design([[0, 1]] * 3, 30, seed=4, max_shifts=50)
+    np.testing.assert_array_equal(big, uniform_design([[0, 1]] * 3, 30, seed=4, max_shifts=50))
+    assert big.shape == (30, 3) and _one_per_stratum(big, 30)
+    # more uniform than SMT's optimised (ESE) Latin hypercubes (centred L2 discrepancy 0.044)
+    cd_lhs = [centered_l2_discrepancy(to_unit(latin_hypercube(BOUNDS, 13, seed=s), BOUNDS))
+              for s in range(3)]
+    assert centered_l2_discrepancy(u) == pytest.approx(0.0437, abs=5e-4)
     assert centered_l2_discrepancy(u) < min(cd_lhs)
-    assert uniform_design([[0, 1]] * 3, 20).shape == (20, 3)
 
 
 def test_latin_hypercube():
@@ -342,3 +344,15 @@ def test_bad_tables(tmp_path):
 def test_paper_table_ambiguous_output(table4):
     with pytest.raises(SurrogateError, match="ambiguous"):
         training_arrays(table4, ["a", "k_outer"], "wear_area")
+
+
+def test_infill_toy_without_reference():
+    X, y = _toy(4)
+    sm = KrigingSurrogate(n_start=3).fit(X, y)
+    b = np.array([[0.0, 2.0], [-1.0, 1.0]])
+    for crit in ("mse", "ei"):
+        pts = propose_infill(sm, 4, criterion=crit, seed=0, min_distance=0.1)
+        assert pts.shape == (4, 2)
+        assert np.all(pts >= b[:, 0]) and np.all(pts <= b[:, 1])
+        u, s = to_unit(pts, b), to_unit(X, b)
+        assert np.sqrt(((u[:, None] - s[None]) ** 2).sum(-1)).min() >= 0.1 - 1e-12

@@ -166,6 +166,35 @@ def _harmonic_array_nb(s, omega, amp, phase, slope):
     return out
 
 
+@njit(cache=True)
+def _harmonic_uniform_nb(s0, ds, n, omega, amp, phase, slope):
+    """Line sum on the uniform grid s0 + i·ds by a rotation recurrence (no cos per sample).
+
+    The rotation is re-seeded from cos/sin every 2048 samples, so the error stays ~1e-13.
+    """
+    out = np.zeros(n)
+    for k in range(omega.size):
+        a = -amp[k] * omega[k] if slope else amp[k]
+        cr = math.cos(omega[k] * ds)
+        sr = math.sin(omega[k] * ds)
+        i = 0
+        while i < n:
+            arg = omega[k] * (s0 + i * ds) + phase[k]
+            c = math.cos(arg)
+            sn = math.sin(arg)
+            stop = min(n, i + 2048)
+            if slope:
+                for j in range(i, stop):
+                    out[j] += a * sn
+                    c, sn = c * cr - sn * sr, sn * cr + c * sr
+            else:
+                for j in range(i, stop):
+                    out[j] += a * c
+                    c, sn = c * cr - sn * sr, sn * cr + c * sr
+            i = stop
+    return out
+
+
 @dataclass(frozen=True)
 class IrregularityComponent:
     """One synthesised irregularity: ``z(s) = Σ a_k cos(Ω_k s + φ_k)`` (m; cross level: rad)."""
@@ -188,8 +217,15 @@ class IrregularityComponent:
         s = np.asarray(s, dtype=float)
         if not np.all(np.isfinite(s)):
             raise TrackError("must be finite", "s")
-        out = _harmonic_array_nb(np.ascontiguousarray(s.ravel()), self.omega, self.amplitude,
-                                 self.phase, slope).reshape(s.shape)
+        flat = np.ascontiguousarray(s.ravel())
+        d = np.diff(flat)
+        if flat.size >= 256 and d[0] > 0.0 and np.all(np.abs(d - d[0]) <= 1e-9 * max(1.0, np.abs(flat).max())):
+            ds = (flat[-1] - flat[0]) / (flat.size - 1)
+            out = _harmonic_uniform_nb(flat[0], ds, flat.size, self.omega, self.amplitude,
+                                       self.phase, slope)
+        else:
+            out = _harmonic_array_nb(flat, self.omega, self.amplitude, self.phase, slope)
+        out = out.reshape(s.shape)
         return float(out) if out.ndim == 0 else out
 
     def __call__(self, s):

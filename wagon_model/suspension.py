@@ -155,6 +155,7 @@ def lateral_stiffness_nb(dz, p):
 
     ``k_y = k_lat,o + k_lat,i · step(dz − Δ_e)`` — 240 kN/m before, 480 kN/m after the inner
     spring engages [P §2.2 "step function", Table 1]; C1 cubic step of width ``p[P_W_LAT]`` [A].
+    The outer spring's shear stiffness is kept when the set lifts off (dz < 0) [A].
     """
     return p[P_K_LAT_OUTER] + p[P_K_LAT_INNER] * smooth_step_nb(dz - p[P_D_ENGAGE], p[P_W_LAT])
 

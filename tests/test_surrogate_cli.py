@@ -1,0 +1,107 @@
+"""End-to-end tests of ``railwear surrogate`` on the paper's Table 3 (and bad input)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import PROJECT_ROOT, require_reference
+
+from cases.cli import main
+
+KEYS = {"theta", "loo_rmse", "predictions", "optimum", "infill"}
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def paper_files():
+    return (require_reference("paper", "table3_wear_area.csv"),
+            require_reference("paper", "table4_validation.csv"))
+
+
+def test_cli_paper_table_end_to_end(paper_files, tmp_path, capsys):
+    t3, t4 = paper_files
+    out, plots = tmp_path / "res" / "surrogate.json", tmp_path / "figs"
+    rc = main(["surrogate", str(t3), "--inputs", "a,k_outer_kN_per_m", "--output", "wear_area_mm2",
+               "--predict", str(t4), "--observed", "wear_area_ksm_mm2", "--optimum",
+               "--infill", "3", "--plot", str(plots), "--json", str(out), "--seed", "41"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "theta" in text and "leave-one-out" in text and "optimum" in text
+    doc = json.loads(out.read_text())
+    assert KEYS <= set(doc)
+    assert len(doc["theta"]) == 2 and all(t > 0 for t in doc["theta"])
+    assert np.isfinite(doc["loo_rmse"]) and 0 < doc["loo_rmse"] < 0.1
+    preds = doc["predictions"]
+    assert len(preds) == 5
+    for row in preds:
+        assert {"a", "k_outer_kN_per_m", "value", "mse"} <= set(row) and row["mse"] >= 0
+        assert abs(row["error_percent"]) < 3.0  # vs the paper's Kriging column
+    np.testing.assert_allclose([r["value"] for r in preds], [1.071, 1.105, 0.766, 0.807, 0.711],
+                               atol=6e-4)
+    opt = doc["optimum"]
+    assert 1.02 <= opt["a"] <= 1.04 and 298 <= opt["k_outer_kN_per_m"] <= 308
+    assert opt["value"] == pytest.approx(0.553, abs=0.003)
+    assert len(doc["infill"]) == 3
+    for row in doc["infill"]:
+        assert 0.94 <= row["a"] <= 1.05 and 298 <= row["k_outer_kN_per_m"] <= 798
+    for name in ("surrogate_response.png", "surrogate_rmse.png"):
+        data = (plots / name).read_bytes()
+        assert data[:8] == PNG and len(data) > 5000
+    # atomic writes leave no temporary files behind
+    assert sorted(p.name for p in plots.iterdir()) == ["surrogate_response.png",
+                                                        "surrogate_rmse.png"]
+    assert [p.name for p in out.parent.iterdir()] == ["surrogate.json"]
+
+
+def test_cli_prefix_names_and_options(paper_files, tmp_path):
+    t3, _ = paper_files
+    out = tmp_path / "r.json"
+    rc = main(["surrogate", str(t3), "--inputs", "a,k_outer", "--output", "wear_area",
+               "--poly", "linear", "--corr", "matern52", "--json", str(out)])
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert doc["inputs"] == ["a", "k_outer_kN_per_m"] and doc["output"] == "wear_area_mm2"
+    assert doc["options"]["poly"] == "linear" and doc["options"]["corr"] == "matern52"
+    assert doc["predictions"] == [] and doc["optimum"] is None and doc["infill"] == []
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--inputs", "a,k_spring", "--output", "wear_area_mm2"], ["missing", "k_spring"]),
+    (["--inputs", "a,k_outer", "--output", "a"], ["both an input and the output"]),
+])
+def test_cli_bad_columns_one_line(paper_files, capsys, args, words):
+    t3, _ = paper_files
+    rc = main(["surrogate", str(t3), *args])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("railwear surrogate: error: SurrogateError")
+    assert all(w in err for w in words) and str(t3) in err
+
+
+def test_cli_bad_table_one_line(tmp_path, capsys):
+    p = tmp_path / "bad.csv"
+    p.write_text("x,y,out\n0,0,1\n0,1,\n1,0,2\n1,1,3\n")
+    assert main(["surrogate", str(p), "--inputs", "x,y", "--output", "out"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "out" in err and "row 3" in err
+    assert main(["surrogate", str(tmp_path / "nope.csv"), "--inputs", "x", "--output", "y"]) == 2
+
+
+def test_installed_console_script(paper_files, tmp_path):
+    exe = PROJECT_ROOT / ".venv" / "bin" / "railwear"
+    if not exe.exists():
+        exe = Path(sys.executable).with_name("railwear")
+    if not exe.exists():
+        pytest.skip("railwear console script not installed (pip install -e .)")
+    t3, t4 = paper_files
+    out = tmp_path / "r.json"
+    res = subprocess.run([str(exe), "surrogate", str(t3), "--inputs", "a,k_outer_kN_per_m",
+                          "--output", "wear_area_mm2", "--predict", str(t4), "--optimum",
+                          "--json", str(out)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(out.read_text())
+    assert KEYS <= set(doc) and len(doc["predictions"]) == 5
