@@ -1,0 +1,72 @@
+"""Exudyn wiring of the wheel–rail force element (exudyn-notes.md, code shape A).
+
+One ``ObjectGenericODE2`` spans all wheelset nodes (``NodeRigidBodyRotVecLG``) and has zero mass;
+its ``forceUserFunction`` makes ONE call into the compiled kernel
+:func:`wagon_model.wheel_rail.all_wheelsets` for all wheels per right-hand-side evaluation. The
+kernel's per-wheel record of the last call is kept in :attr:`WheelRailElement.record`; for the
+implicit generalized-α solver the last residual call is the converged state of the step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets, pack_track,
+                                    parameters)
+
+
+class WheelRailElement:
+    """All wheel–rail contacts of a vehicle as one Exudyn generic object.
+
+    ``tables``: one :class:`PackedTable` per wheelset (same y grid); ``track_sample`` from
+    :meth:`wagon_model.track.Track.sample`; ``irregularities`` a
+    :class:`wagon_model.irregularities.TrackIrregularities` or None; ``creep_table`` from
+    :func:`contact.creep_law.creep_table`.
+    """
+
+    def __init__(self, mbs, exu_items, node_numbers, tables: list[PackedTable], track_sample: dict,
+                 creep_table: np.ndarray, irregularities=None, params: np.ndarray | None = None,
+                 s_initial=None):
+        self.mbs = mbs
+        self.nodes = list(node_numbers)
+        n = len(self.nodes)
+        if len(tables) != n:
+            raise ValueError(f"{len(tables)} contact tables for {n} wheelsets")
+        grids = {(t.y0, t.dy, t.fields.shape[0]) for t in tables}
+        if len(grids) != 1:
+            raise ValueError("all wheelset contact tables must share one y grid")
+        self.fields = np.ascontiguousarray(np.stack([t.fields for t in tables]))
+        self.rigid = np.ascontiguousarray(np.stack([t.rigid for t in tables]))
+        self.ty0, self.tdy = tables[0].y0, tables[0].dy
+        self.trk, self.s0, self.ds = pack_track(track_sample, irregularities)
+        self.par = parameters() if params is None else np.asarray(params, dtype=float)
+        self.ct = creep_table
+        self.qref = np.concatenate([np.asarray(mbs.GetNodeParameter(nd, "referenceCoordinates"), float)
+                                    for nd in self.nodes])
+        self.s_state = np.zeros(n) if s_initial is None else np.array(s_initial, dtype=float)
+        self.f = np.zeros(6 * n)
+        self.record = np.zeros((n, 2, MAX_CONTACTS, N_REC))
+        self.status = np.zeros(n, dtype=np.int64)
+        self.calls = 0
+
+        def force_uf(mbs_, t, item, q, q_t):
+            all_wheelsets(np.asarray(q), np.asarray(q_t), self.qref, self.s_state, self.trk, self.s0,
+                          self.ds, self.fields, self.rigid, self.ty0, self.tdy, self.par, self.ct,
+                          self.f, self.record, self.status)
+            self.calls += 1
+            return self.f
+
+        self._uf = force_uf
+        self.object = mbs.AddObject(exu_items.ObjectGenericODE2(
+            nodeNumbers=self.nodes, massMatrix=np.zeros((6 * n, 6 * n)), forceUserFunction=force_uf))
+
+    def update_tables(self, tables: list[PackedTable]) -> None:
+        """Swap in new contact tables (a profile update) without rebuilding the model."""
+        self.fields[...] = np.stack([t.fields for t in tables])
+        self.rigid[...] = np.stack([t.rigid for t in tables])
+
+    def evaluate(self, q, q_t) -> np.ndarray:
+        """Forces for the given coordinates (outside the solver, e.g. for sampling)."""
+        all_wheelsets(np.asarray(q, float), np.asarray(q_t, float), self.qref, self.s_state, self.trk,
+                      self.s0, self.ds, self.fields, self.rigid, self.ty0, self.tdy, self.par, self.ct,
+                      self.f, self.record, self.status)
+        return self.f.copy()

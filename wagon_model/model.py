@@ -1,0 +1,314 @@
+"""The Sgnss wagon on two Y25 bogies as an Exudyn multibody model, and running it along a track.
+
+Bodies (``NodeRigidBodyRotVecLG`` + ``ObjectRigidBody``, x forward, y left, z up): car body,
+2 bogie frames, 4 wheelsets, 8 axleboxes (paper §2.2). Joints: each axlebox sits on its axle
+journal (``ObjectJointGeneric``, rotation about the axle free); each bogie carries the car body on
+a spherical centre pivot (``ObjectJointSpherical``). Force elements: all Y25 spring sets, side
+bearers, pivot friction and the traction controller in one compiled generic element
+(:mod:`wagon_model.suspension_element`); all eight wheel–rail contacts in another
+(:mod:`wagon_model.exudyn_contact`). Solver: implicit generalized-α, h = 5 ms (exudyn-notes.md).
+
+Geometry values that the paper does not give are named assumptions of :class:`WagonLayout`.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from contact.geometry import ContactTable
+from wagon_model.errors import DerailmentError, SimulationError
+from wagon_model.parameters import LoadState, SgnssWagon
+from wagon_model.suspension import static_deflection
+from wagon_model.suspension_element import (KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER, N_CONN_COLS,
+                                            suspension_forces)
+from wagon_model.wheel_rail import (N_REC, R_FLAT, R_FVERT, R_N, R_S, R_VALID, R_YAW, R_YREL,
+                                    PackedTable, pack_table, parameters)
+
+WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
+
+
+@dataclass(frozen=True)
+class WagonLayout:
+    """Positions of bodies and attachment points [m]; all values not in the paper are [A]."""
+
+    car_body_cg_height_laden: float = 1.90   #: [A] loaded container flat
+    car_body_cg_height_tare: float = 1.15    #: [A] empty deck
+    frame_cg_height: float = 0.60            #: [A]
+    pivot_height: float = 0.80               #: [A] centre-pivot plane above top of rail
+    axlebox_half_spacing: float = 1.00       #: [A] lateral position of the journals/spring sets
+    spring_set_half_offset: float = 0.15     #: [A] the two spring sets of an axlebox at ±x
+    side_bearer_half_spacing: float = 0.85   #: [P] b* (paper §5.1)
+    drive_gain: float = 2.0                  #: [A] speed controller gain [1/s]
+    drive_force_limit: float = 150e3         #: [A] drawbar force limit [N]
+
+
+@dataclass
+class RunResult:
+    """Recorded output of a run: per sample time, the 8 wheels × 3 contact slots."""
+
+    time: np.ndarray                 #: (n,) s
+    s: np.ndarray                    #: (n,) arc length of the car body centre [m]
+    speed: np.ndarray                #: (n,) m/s
+    record: np.ndarray               #: (n, 8, 3, N_REC) wheel–rail records (wagon_model.wheel_rail.REC_NAMES)
+    wheelset_y: np.ndarray           #: (n, 4) lateral displacement relative to the track [m]
+    wheelset_yaw: np.ndarray         #: (n, 4) yaw relative to the track [rad]
+    drive_force: np.ndarray          #: (n,) N
+    wall_time: float = 0.0
+    status: str = "complete"
+    message: str = ""
+
+    @property
+    def Q(self) -> np.ndarray:
+        """Vertical wheel force in the track frame per wheel (n, 8) [N]."""
+        return self.record[..., R_FVERT].sum(axis=2)
+
+    @property
+    def Y(self) -> np.ndarray:
+        """Lateral wheel force in the track frame per wheel (n, 8) [N] (on the wheel, left +)."""
+        return self.record[..., R_FLAT].sum(axis=2)
+
+
+class WagonModel:
+    """Build the Exudyn model of the wagon on a track (see the module docstring).
+
+    ``tables``: one :class:`ContactTable` per wheelset (or one for all), built for the current
+    wheel profiles; ``track_sample`` from :meth:`wagon_model.track.Track.sample`; ``speed``:
+    constant speed [m/s] or ``(s_nodes, v_nodes)``; ``s_start`` the arc length of the car body
+    centre at t = 0 (the track must be straight under the wagon there).
+    """
+
+    def __init__(self, wagon: SgnssWagon, tables, track_sample: dict, speed, *, irregularities=None,
+                 s_start: float = 20.0, layout: WagonLayout = WagonLayout(), y0: float = 0.0,
+                 mu: float | None = None, creep=None, step: float = 5e-3):
+        import exudyn as exu
+        from exudyn import itemInterface as ei
+
+        from contact.creep_law import creep_table
+        from wagon_model.exudyn_contact import WheelRailElement
+
+        self.exu, self.ei = exu, ei
+        self.wagon, self.layout, self.step = wagon, layout, float(step)
+        if isinstance(tables, ContactTable):
+            tables = [tables] * 4
+        if len(tables) != 4:
+            raise SimulationError(f"{len(tables)} contact tables given, one per wheelset (4) needed", "tables")
+        self.tables = list(tables)
+        E = 2.0 * 82e9 * (1 + wagon.poisson_ratio)
+        self.packed = [pack_table(t, E, wagon.poisson_ratio) for t in self.tables]
+        if np.isscalar(speed):
+            sp_s = np.array([track_sample["s"][0], track_sample["s"][-1]])
+            sp_v = np.array([float(speed)] * 2)
+        else:
+            sp_s, sp_v = (np.asarray(a, float) for a in speed)
+        if np.any(sp_v <= 0) or np.any(~np.isfinite(sp_v)):
+            raise SimulationError("speed must be positive and finite", "speed")
+        self.speed_s, self.speed_v = np.ascontiguousarray(sp_s), np.ascontiguousarray(sp_v)
+        V0 = float(np.interp(s_start, sp_s, sp_v))
+        r0 = wagon.wheel_radius
+        g = wagon.gravity
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        self.SC, self.mbs = SC, mbs
+        laden = wagon.load_state is LoadState.LADEN
+        zc = layout.car_body_cg_height_laden if laden else layout.car_body_cg_height_tare
+        a_star, a_plus = wagon.pivot_distance / 2, wagon.wheelbase / 2
+        bx = [a_star, -a_star]
+        # wheelset height: rigid contact minus the Hertz approach under the static wheel load
+        Q0 = wagon.static_wheel_load
+        k_mid = int(np.argmin(np.abs(self.tables[0].y - y0)))
+        pk = self.packed[0]
+        slot = int(np.nanargmin(np.where(self.tables[0].gap[k_mid, 0] == self.tables[0].gap[k_mid, 0],
+                                         self.tables[0].gap[k_mid, 0], np.inf)))
+        approach = pk.fields[k_mid, 0, slot, 6] * Q0 ** (2.0 / 3.0) / math.cos(self.tables[0].contact_angle[k_mid, 0, slot])
+        zw = float(self.tables[0].z[k_mid]) - approach
+        roll0 = float(self.tables[0].roll[k_mid])
+
+        def body(mass_body, pos, vel, omega=(0.0, 0.0, 0.0), rot=(0.0, 0.0, 0.0)):
+            nd = mbs.AddNode(ei.NodeRigidBodyRotVecLG(referenceCoordinates=list(pos) + list(rot),
+                                                      initialVelocities=list(vel) + list(omega)))
+            ob = mbs.AddObject(ei.ObjectRigidBody(nodeNumber=nd, mass=mass_body.mass,
+                                                  inertia=list(mass_body.inertia()) + [0.0, 0.0, 0.0]))
+            mk = mbs.AddMarker(ei.MarkerBodyMass(bodyNumber=ob))
+            mbs.AddLoad(ei.LoadMassProportional(markerNumber=mk, loadVector=[0.0, 0.0, -g]))
+            return nd, ob
+
+        x0 = float(s_start)
+        v = (V0, 0.0, 0.0)
+        self.car = body(wagon.car_body, (x0, 0.0, zc), v)
+        self.frames = [body(wagon.bogie_frame, (x0 + b, 0.0, layout.frame_cg_height), v) for b in bx]
+        self.wheelsets, self.axleboxes = [], []
+        ws_x = [bx[0] + a_plus, bx[0] - a_plus, bx[1] + a_plus, bx[1] - a_plus]
+        for xw in ws_x:
+            self.wheelsets.append(body(wagon.wheelset, (x0 + xw, y0, zw), v, (0.0, V0 / r0, 0.0), (roll0, 0.0, 0.0)))
+        for i, xw in enumerate(ws_x):
+            for side in (1.0, -1.0):
+                yb = y0 + side * layout.axlebox_half_spacing
+                self.axleboxes.append(body(wagon.axlebox, (x0 + xw, yb, zw + roll0 * side * layout.axlebox_half_spacing), v))
+        # bearings: axlebox on the axle journal, rotation about the axle free
+        for i, (nd_ws, ob_ws) in enumerate(self.wheelsets):
+            for j, side in enumerate((1.0, -1.0)):
+                ob_ab = self.axleboxes[2 * i + j][1]
+                m0 = mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=ob_ws, localPosition=[0.0, side * layout.axlebox_half_spacing, 0.0]))
+                m1 = mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=ob_ab, localPosition=[0.0, 0.0, 0.0]))
+                mbs.AddObject(ei.ObjectJointGeneric(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 1, 1, 0, 1]))
+        # centre pivots (spherical)
+        for b, (nd_f, ob_f) in zip(bx, self.frames):
+            m0 = mbs.AddMarker(ei.MarkerBodyPosition(bodyNumber=self.car[1], localPosition=[b, 0.0, layout.pivot_height - zc]))
+            m1 = mbs.AddMarker(ei.MarkerBodyPosition(bodyNumber=ob_f, localPosition=[0.0, 0.0, layout.pivot_height - layout.frame_cg_height]))
+            mbs.AddObject(ei.ObjectJointSpherical(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 1]))
+        # suspension element over [car, frame1, frame2, axlebox1..8]
+        susp_nodes = [self.car[0]] + [f[0] for f in self.frames] + [a[0] for a in self.axleboxes]
+        idx = {nd: k for k, nd in enumerate(susp_nodes)}
+        d0 = static_deflection(wagon.spring_set_static_load, wagon.primary)
+        self.static_spring_deflection = d0
+        conn = []
+        for i, xw in enumerate(ws_x):
+            fnode = self.frames[0 if i < 2 else 1][0]
+            fx = bx[0 if i < 2 else 1]
+            for j, side in enumerate((1.0, -1.0)):
+                anode = self.axleboxes[2 * i + j][0]
+                for sx in (layout.spring_set_half_offset, -layout.spring_set_half_offset):
+                    ra = [sx, 0.0, 0.0]
+                    rb = [xw - fx + sx, y0 + side * layout.axlebox_half_spacing, zw - layout.frame_cg_height]
+                    conn.append([idx[anode], idx[fnode], KIND_PRIMARY, *ra, *rb, d0])
+        for b, (nd_f, _) in zip(bx, self.frames):
+            for side in (1.0, -1.0):
+                ra = [b, side * layout.side_bearer_half_spacing, layout.pivot_height - zc]
+                rb = [0.0, side * layout.side_bearer_half_spacing, layout.pivot_height - layout.frame_cg_height]
+                conn.append([idx[self.car[0]], idx[nd_f], KIND_SIDE_BEARER, *ra, *rb, 0.0])
+            conn.append([idx[self.car[0]], idx[nd_f], KIND_PIVOT, 0, 0, 0, 0, 0, 0, 0.0])
+        self.conn = np.ascontiguousarray(np.array(conn, dtype=float).reshape(-1, N_CONN_COLS))
+        arrays = wagon.to_arrays()
+        self.p_prim, self.p_sb, self.p_cp = arrays["primary"], arrays["side_bearer"], arrays["centre_pivot"]
+        sb_pre = wagon.side_bearer.preload
+        self.pivot_load = wagon.car_body.mass * g / 2 - 2 * sb_pre
+        self.drive = np.array([0.0, layout.drive_gain, wagon.total_mass, layout.drive_force_limit])
+        self.susp_nodes = susp_nodes
+        self.q_ref_susp = np.concatenate([np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float) for n in susp_nodes])
+        self.susp_f = np.zeros(6 * len(susp_nodes))
+        self.susp_out = np.zeros((self.conn.shape[0], 6))
+        # contact element (also gives the packed track used by the drive)
+        par = parameters(mu=wagon.wheel_rail_friction if mu is None else mu, poisson=wagon.poisson_ratio,
+                         nominal_radius=r0, datum_offset=wagon.back_to_back / 2 + 0.070)
+        ct = creep if creep is not None else creep_table(wagon.poisson_ratio)
+        self.contact = WheelRailElement(mbs, ei, [w[0] for w in self.wheelsets], self.packed, track_sample, ct,
+                                        irregularities=irregularities, params=par,
+                                        s_initial=[x0 + xw for xw in ws_x])
+        self.s_drive = np.array([x0, 0.0])
+
+        def susp_uf(mbs_, t, item, q, q_t):
+            suspension_forces(np.asarray(q), np.asarray(q_t), self.q_ref_susp, self.conn, self.p_prim,
+                              self.p_sb, self.p_cp, wagon.secondary_damping, self.pivot_load, self.drive,
+                              self.contact.trk, self.contact.s0, self.contact.ds, self.speed_s,
+                              self.speed_v, self.s_drive, self.susp_f, self.susp_out)
+            return self.susp_f
+
+        self._susp_uf = susp_uf
+        n6 = 6 * len(susp_nodes)
+        mbs.AddObject(ei.ObjectGenericODE2(nodeNumbers=susp_nodes, massMatrix=np.zeros((n6, n6)),
+                                           forceUserFunction=susp_uf))
+        mbs.Assemble()
+        self.track_end = float(track_sample["s"][-1])
+        self.table_range = (float(self.tables[0].y[0]), float(self.tables[0].y[-1]))
+
+    # ------------------------------------------------------------------------------------------
+    def _settings(self, end_time: float, start_time: float = 0.0):
+        exu = self.exu
+        ss = exu.SimulationSettings()
+        ss.timeIntegration.startTime = start_time
+        ss.timeIntegration.endTime = end_time
+        ss.timeIntegration.numberOfSteps = max(1, int(round((end_time - start_time) / self.step)))
+        ss.timeIntegration.generalizedAlpha.spectralRadius = 0.7
+        ss.timeIntegration.newton.useModifiedNewton = True
+        ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
+        ss.timeIntegration.newton.relativeTolerance = 1e-5
+        ss.timeIntegration.newton.absoluteTolerance = 1e-3
+        ss.timeIntegration.newton.numericalDifferentiation.jacobianConnectorDerivative = False
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
+        ss.solution.file.write = False
+        ss.timeIntegration.verboseMode = 0
+        return ss
+
+    def run(self, duration: float, sample_every: int = 1, progress=None) -> RunResult:
+        """Simulate ``duration`` [s]; record every ``sample_every``-th step. Raises
+        :class:`DerailmentError` / :class:`SimulationError` (with s, t, wheel) on failure; the
+        samples up to that point are attached to the exception as ``.result``."""
+        exu = self.exu
+        n_steps = max(1, int(round(duration / self.step)))
+        n_rec = n_steps // sample_every + 2
+        T = np.zeros(n_rec)
+        S = np.zeros(n_rec)
+        V = np.zeros(n_rec)
+        REC = np.zeros((n_rec, 8, 3, N_REC))
+        WY = np.zeros((n_rec, 4))
+        WYAW = np.zeros((n_rec, 4))
+        FD = np.zeros(n_rec)
+        state = {"k": 0, "step": 0, "error": None}
+        lo, hi = self.table_range
+        car_node = self.car[0]
+        OV = exu.OutputVariableType
+
+        def post_step(mbs, t):
+            state["step"] += 1
+            rec = self.contact.record
+            if state["step"] % sample_every == 0:
+                k = state["k"]
+                if k < n_rec:
+                    T[k] = t
+                    S[k] = self.s_drive[0]
+                    vel = mbs.GetNodeOutput(car_node, OV.Velocity)
+                    V[k] = math.hypot(vel[0], vel[1])
+                    REC[k] = rec.reshape(8, 3, N_REC)
+                    for i in range(4):
+                        valid = rec[i, :, :, R_VALID] > 0
+                        if valid.any():
+                            WY[k, i] = rec[i, :, :, R_YREL][valid][0]
+                            WYAW[k, i] = rec[i, :, :, R_YAW][valid][0]
+                    FD[k] = self.s_drive[1]
+                    state["k"] = k + 1
+            if not np.all(np.isfinite(self.contact.f)):
+                state["error"] = SimulationError(f"non-finite contact force at t = {t:.3f} s, "
+                                                 f"s = {self.s_drive[0]:.1f} m", "state")
+                return False
+            if np.any(self.contact.status != 0):
+                i = int(np.argmax(self.contact.status != 0))
+                state["error"] = DerailmentError(
+                    f"wheelset {i + 1} left the contact-table range [{lo * 1e3:.0f}, {hi * 1e3:.0f}] mm "
+                    f"at t = {t:.3f} s, s = {self.contact.s_state[i]:.1f} m", f"wheelset {i + 1}")
+                return False
+            for i in range(4):
+                for side in range(2):
+                    if rec[i, side, :, R_VALID].sum() == 0 and state["step"] > 40:
+                        # wheel without contact for the whole step: lift beyond the elastic range
+                        pass
+            if self.s_drive[0] > self.track_end - 15.0:
+                state["error"] = SimulationError(f"the car body reached the end of the track at "
+                                                 f"s = {self.s_drive[0]:.1f} m", "track")
+                return False
+            if progress is not None:
+                progress(t, self.s_drive[0])
+            return True
+
+        self.mbs.SetPostStepUserFunction(post_step)
+        ss = self._settings(n_steps * self.step)
+        t0 = _time.perf_counter()
+        ok = True
+        try:
+            ok = exu.SolveDynamic(self.mbs, ss, solverType=exu.DynamicSolverType.GeneralizedAlpha,
+                                  showHints=False, showCausingItems=False)
+        except Exception as exc:  # Exudyn raises on Newton failure
+            state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
+        wall = _time.perf_counter() - t0
+        k = state["k"]
+        res = RunResult(T[:k], S[:k], V[:k], REC[:k], WY[:k], WYAW[:k], FD[:k], wall)
+        err = state["error"]
+        if err is None and not ok:
+            err = SimulationError("solver did not finish (Newton failure)", "solver")
+        if err is not None:
+            res.status, res.message = "failed", str(err)
+            err.result = res
+            raise err
+        return res

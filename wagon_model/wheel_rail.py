@@ -1,0 +1,350 @@
+"""The wheel–rail force element: all wheels of all wheelsets in one compiled call.
+
+For every wheelset the kernel (numba) does, per right-hand-side evaluation:
+
+1. projects the wheelset centre onto the track centre line (Newton on the arc length ``s``) and
+   builds the track frame ``(t, n', u')`` there: tangent, lateral (left) and up, rotated by the
+   track cant angle (superelevation, right rail higher for ``cant > 0``);
+2. expresses the wheelset pose in that frame: lateral ``y``, height ``z``, roll (about ``t``) and
+   yaw;
+3. per wheel looks up the rigid contact table (:class:`contact.geometry.ContactTable`) at the
+   wheel's own lateral position relative to its rail (lateral rail irregularity subtracted), and for
+   every tabulated contact point (tread, flange root, flange) computes the elastic normal
+   penetration from the wheelset's vertical/roll deviation from the rigid configuration, the
+   tabulated gap and the vertical rail irregularity;
+4. normal force: Hertz ``N = (δ/δ₁)^{3/2}`` with the table's curvatures (δ₁ = approach at 1 N,
+   semi-axes ``a = a₁N^{1/3}``, ``b = b₁N^{1/3}``) plus the contact damping ``c_n·δ̇`` (paper
+   Table 2: 10 kNs/m), never negative;
+5. creepages from the rigid-body velocity of the wheel material point at the contact
+   (ξ, η along the rolling and lateral contact-plane directions, spin ω·n, all divided by the
+   forward speed), and the creep forces of :func:`contact.creep_law.creep_forces_nb` (a FaStrip
+   table);
+6. sums forces and moments per wheelset: global force and body-local torque, the generalized
+   forces of an Exudyn ``NodeRigidBodyRotVecLG`` node (``exudyn-notes.md``).
+
+The per-wheel results of the last call (normal force, creepages, semi-axes, contact positions,
+contact angle, forces) are written to a record buffer for the wear model's contact samples.
+
+Track arrays (uniform in ``s``): centre line x, y, heading, cant angle, curvature, and the rail
+irregularities z_L, z_R, y_L, y_R (ERRI B176), see :func:`pack_track`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from contact.creep_law import creep_forces_nb, creep_table
+from contact.errors import ContactError
+from contact.geometry import MAX_CONTACTS, ContactTable
+from contact.hertz import hertz_patch_array
+
+# -- packed contact-table fields -----------------------------------------------------------------
+F_VALID, F_GAP, F_LEVER, F_WHEEL_Y, F_RADIUS, F_DELTA, F_D1, F_A1, F_B1, F_RAIL_Y = range(10)
+N_TAB_FIELDS = 10
+# -- packed track fields ----------------------------------------------------------------------
+T_X, T_Y, T_HEAD, T_CANT, T_KAPPA, T_ZL, T_ZR, T_YL, T_YR = range(9)
+N_TRACK_FIELDS = 9
+# -- parameter vector ----------------------------------------------------------------------------
+P_MU, P_G, P_NU, P_DAMP, P_R0, P_B0, P_VMIN = range(7)
+N_PAR = 7
+# -- record per wheel and contact slot ------------------------------------------------------------
+(R_VALID, R_N, R_XI, R_ETA, R_SPIN, R_A, R_B, R_WHEEL_Y, R_RAIL_Y, R_DELTA, R_FX, R_FY, R_SPEED,
+ R_PEN, R_S, R_YREL, R_YAW, R_FLAT, R_FVERT) = range(19)
+N_REC = 19
+REC_NAMES = ("valid", "normal_force", "creepage_x", "creepage_y", "spin", "semi_axis_a",
+             "semi_axis_b", "wheel_y", "rail_y", "contact_angle", "fx", "fy", "speed",
+             "penetration", "s", "y_rel", "yaw_rel", "force_lateral_track", "force_vertical_track")
+
+#: smallest lateral relative curvature used for Hertz [1/m]: conformal points (B ≤ 0, a worn
+#: wheel hollow matching the rail) are clamped to an ellipse with R_lat ≤ 1 m [A]
+B_MIN = 0.5
+
+
+@dataclass(frozen=True)
+class PackedTable:
+    """A contact table as contiguous arrays for the kernel (SI)."""
+
+    fields: np.ndarray   #: (n_y, 2, MAX_CONTACTS, N_TAB_FIELDS)
+    rigid: np.ndarray    #: (n_y, 2): z0, roll0 of the rigid two-wheel contact
+    y0: float
+    dy: float
+
+
+def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: float = 0.28) -> PackedTable:
+    """Pack a :class:`ContactTable` with per-point Hertz constants (approach and semi-axes at 1 N)."""
+    n = table.y.size
+    f = np.zeros((n, 2, MAX_CONTACTS, N_TAB_FIELDS))
+    valid = np.isfinite(table.wheel_y)
+    A = np.where(valid, table.curvature_A, 1.0)
+    B = np.where(valid, np.maximum(table.curvature_B, B_MIN), 1.0)
+    a1, b1, _, d1 = hertz_patch_array(A, B, 1.0, youngs_modulus, poisson)
+    f[..., F_VALID] = valid
+    f[..., F_GAP] = np.where(valid, table.gap, 0.0)
+    f[..., F_LEVER] = np.where(valid, table.track_y - table.y[:, None, None], 0.0)
+    f[..., F_WHEEL_Y] = np.where(valid, table.wheel_y, 0.0)
+    f[..., F_RADIUS] = np.where(valid, table.rolling_radius, 0.0)
+    f[..., F_DELTA] = np.where(valid, table.contact_angle, 0.0)
+    f[..., F_D1] = d1
+    f[..., F_A1] = a1
+    f[..., F_B1] = b1
+    f[..., F_RAIL_Y] = np.where(valid, table.rail_y, 0.0)
+    rigid = np.stack([table.z, table.roll], axis=1)
+    return PackedTable(np.ascontiguousarray(f), np.ascontiguousarray(rigid), float(table.y[0]), float(table.step))
+
+
+def pack_track(sample: dict, irregularities=None) -> tuple[np.ndarray, float, float]:
+    """Track arrays for the kernel from :meth:`wagon_model.track.Track.sample` (uniform s)."""
+    s = np.asarray(sample["s"], dtype=float)
+    if s.size < 2 or np.any(np.diff(s) <= 0):
+        raise ContactError("track sample must have increasing s")
+    ds = float(s[1] - s[0])
+    if not np.allclose(np.diff(s), ds, rtol=1e-6, atol=1e-9):
+        raise ContactError("track sample must be uniform in s")
+    trk = np.zeros((s.size, N_TRACK_FIELDS))
+    trk[:, T_X] = sample["x"]
+    trk[:, T_Y] = sample["y"]
+    trk[:, T_HEAD] = sample["heading"]
+    trk[:, T_CANT] = sample["cant_angle"]
+    trk[:, T_KAPPA] = sample["curvature"]
+    if irregularities is not None:
+        r = irregularities.rails(s)
+        trk[:, T_ZL], trk[:, T_ZR] = r.z_left, r.z_right
+        trk[:, T_YL], trk[:, T_YR] = r.y_left, r.y_right
+    return np.ascontiguousarray(trk), float(s[0]), ds
+
+
+def parameters(mu=0.35, shear_modulus=82e9, poisson=0.28, contact_damping=10e3, nominal_radius=0.46,
+               datum_offset=0.75, v_min=0.5) -> np.ndarray:
+    """Parameter vector of the kernel (SI): μ, G, ν, contact damping, r0, datum offset, v_min."""
+    p = np.zeros(N_PAR)
+    p[P_MU], p[P_G], p[P_NU], p[P_DAMP] = mu, shear_modulus, poisson, contact_damping
+    p[P_R0], p[P_B0], p[P_VMIN] = nominal_radius, datum_offset, v_min
+    return p
+
+
+# ----------------------------------------------------------------------------------------------
+@njit(cache=True)
+def rotation_matrix(v0, v1, v2):
+    """Rotation matrix of the rotation vector (v0, v1, v2) (Rodrigues)."""
+    th = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    R = np.eye(3)
+    if th < 1e-12:
+        R[0, 1], R[0, 2] = -v2, v1
+        R[1, 0], R[1, 2] = v2, -v0
+        R[2, 0], R[2, 1] = -v1, v0
+        return R
+    k0, k1, k2 = v0 / th, v1 / th, v2 / th
+    c, s = math.cos(th), math.sin(th)
+    C = 1.0 - c
+    R[0, 0] = c + k0 * k0 * C
+    R[0, 1] = k0 * k1 * C - k2 * s
+    R[0, 2] = k0 * k2 * C + k1 * s
+    R[1, 0] = k1 * k0 * C + k2 * s
+    R[1, 1] = c + k1 * k1 * C
+    R[1, 2] = k1 * k2 * C - k0 * s
+    R[2, 0] = k2 * k0 * C - k1 * s
+    R[2, 1] = k2 * k1 * C + k0 * s
+    R[2, 2] = c + k2 * k2 * C
+    return R
+
+
+@njit(cache=True)
+def _track_at(trk, s0, ds, s, out):
+    """Linear interpolation of the track fields at ``s`` into ``out`` (clamped at the ends)."""
+    u = (s - s0) / ds
+    n = trk.shape[0]
+    k = int(math.floor(u))
+    if k < 0:
+        k, t = 0, 0.0
+    elif k >= n - 1:
+        k, t = n - 2, 1.0
+    else:
+        t = u - k
+    for j in range(trk.shape[1]):
+        out[j] = trk[k, j] * (1.0 - t) + trk[k + 1, j] * t
+
+
+@njit(cache=True)
+def project_on_track(trk, s0, ds, px, py, s_guess, buf):
+    """Arc length of the centre-line point nearest to (px, py) by Newton from ``s_guess``."""
+    s = s_guess
+    for _ in range(20):
+        _track_at(trk, s0, ds, s, buf)
+        ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
+        e = (px - buf[T_X]) * ch + (py - buf[T_Y]) * sh
+        # d/ds of the tangential distance is 1 - κ·(lateral offset)
+        lat = -(px - buf[T_X]) * sh + (py - buf[T_Y]) * ch
+        den = 1.0 - buf[T_KAPPA] * lat
+        step = e / den if den > 0.1 else e
+        s += step
+        if abs(step) < 1e-10:
+            break
+    _track_at(trk, s0, ds, s, buf)
+    return s
+
+
+@njit(cache=True)
+def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
+    """Interpolated slot values of one wheel at lateral ``y`` (nearest node where validity
+    differs); returns False when ``y`` is outside the table."""
+    n = fields.shape[0]
+    u = (y - y0) / dy
+    k = int(math.floor(u))
+    inside = True
+    if k < 0:
+        k, t, inside = 0, 0.0, False
+    elif k >= n - 1:
+        k, t, inside = n - 2, 1.0, False
+    else:
+        t = u - k
+    zr[0] = rigid[k, 0] * (1 - t) + rigid[k + 1, 0] * t
+    zr[1] = rigid[k, 1] * (1 - t) + rigid[k + 1, 1] * t
+    for q in range(fields.shape[2]):
+        v0 = fields[k, side, q, F_VALID] > 0.5
+        v1 = fields[k + 1, side, q, F_VALID] > 0.5
+        if v0 and v1:
+            for j in range(fields.shape[3]):
+                vals[q, j] = fields[k, side, q, j] * (1 - t) + fields[k + 1, side, q, j] * t
+        else:
+            kk = k if t < 0.5 else k + 1
+            for j in range(fields.shape[3]):
+                vals[q, j] = fields[kk, side, q, j]
+    return inside
+
+
+@njit(cache=True)
+def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_out, rec):
+    """Contact forces of one wheelset (both wheels), see the module docstring.
+
+    ``p`` (3,) position, ``R`` (3, 3) rotation matrix, ``v`` (3,) velocity, ``w_loc`` (3,) local
+    angular velocity. Writes the global force (3,) and the body-local torque (3,) into
+    ``f_out[0:6]`` and per wheel and slot the record ``rec[2, MAX_CONTACTS, N_REC]``. The table
+    is the wheelset's own (its left and right wheel profiles may differ, e.g. worn). Returns the
+    arc length ``s`` and a status (0 ok, 1 outside the table range).
+    """
+    buf = np.empty(N_TRACK_FIELDS)
+    s = project_on_track(trk, s0, ds, p[0], p[1], s_guess, buf)
+    ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
+    # cant > 0: right rail higher, i.e. a right-handed roll of -cant about the tangent
+    th = -buf[T_CANT]
+    ct_, st_ = math.cos(th), math.sin(th)
+    t = np.array([ch, sh, 0.0])
+    n0 = np.array([-sh, ch, 0.0])
+    nl = np.array([ct_ * n0[0], ct_ * n0[1], st_])            # lateral (left), canted
+    up = np.array([-st_ * n0[0], -st_ * n0[1], ct_])          # up, canted
+    d = np.array([p[0] - buf[T_X], p[1] - buf[T_Y], p[2]])
+    y_rel = d[0] * nl[0] + d[1] * nl[1] + d[2] * nl[2]
+    z_rel = d[0] * up[0] + d[1] * up[1] + d[2] * up[2]
+    ax = np.array([R[0, 1], R[1, 1], R[2, 1]])                # axle direction (local y)
+    a_t = ax[0] * t[0] + ax[1] * t[1]
+    a_n = ax[0] * nl[0] + ax[1] * nl[1] + ax[2] * nl[2]
+    a_u = ax[0] * up[0] + ax[1] * up[1] + ax[2] * up[2]
+    roll = math.asin(max(-1.0, min(1.0, a_u)))
+    yaw = math.atan2(-a_t, a_n)
+    # wheel "up" perpendicular to the axle (no spin)
+    uw = up - a_u * ax
+    nrm = math.sqrt(uw[0] ** 2 + uw[1] ** 2 + uw[2] ** 2)
+    uw /= nrm
+    w = R @ w_loc
+    V = v[0] * t[0] + v[1] * t[1] + v[2] * t[2]
+    Vn = max(abs(V), par[P_VMIN])
+    mu, G, nu, cdamp, b0 = par[P_MU], par[P_G], par[P_NU], par[P_DAMP], par[P_B0]
+    F = np.zeros(3)
+    M = np.zeros(3)
+    vals = np.empty((MAX_CONTACTS, N_TAB_FIELDS))
+    zr = np.empty(2)
+    status = 0
+    for side in range(2):
+        sgn = 1.0 if side == 0 else -1.0
+        y_irr = buf[T_YL] if side == 0 else buf[T_YR]
+        z_irr = buf[T_ZL] if side == 0 else buf[T_ZR]
+        yw = y_rel - y_irr
+        inside = _table_lookup(fields, rigid, ty0, tdy, side, yw, vals, zr)
+        if not inside:
+            status = 1
+        for q in range(MAX_CONTACTS):
+            for j in range(N_REC):
+                rec[side, q, j] = 0.0
+            if vals[q, F_VALID] < 0.5:
+                continue
+            lever = vals[q, F_LEVER]
+            delta_t = vals[q, F_DELTA] + sgn * zr[1]
+            cd, sd = math.cos(delta_t), math.sin(delta_t)
+            dz = (z_rel - zr[0]) + (roll - zr[1]) * lever
+            pen = (-dz - vals[q, F_GAP] + z_irr) * cd
+            if pen <= 0.0:
+                continue
+            nc = cd * up - sgn * sd * nl                     # contact normal into the wheel
+            lc = cd * nl + sgn * sd * up                     # lateral in the contact plane
+            r_c = vals[q, F_RADIUS]
+            x_sh = -sgn * r_c * math.tan(delta_t) * math.tan(yaw)
+            Yw = sgn * (b0 + vals[q, F_WHEEL_Y])
+            rr = Yw * ax - r_c * uw + x_sh * t
+            vp = v + np.cross(w, rr)
+            pen_dot = -(vp[0] * nc[0] + vp[1] * nc[1] + vp[2] * nc[2])
+            n_el = (pen / vals[q, F_D1]) ** 1.5
+            N = n_el + cdamp * pen_dot
+            if N <= 0.0:
+                continue
+            scale = n_el ** (1.0 / 3.0)
+            a = max(vals[q, F_A1] * scale, 1e-6)
+            b = max(vals[q, F_B1] * scale, 1e-6)
+            xi = (vp[0] * t[0] + vp[1] * t[1] + vp[2] * t[2]) / Vn
+            eta = (vp[0] * lc[0] + vp[1] * lc[1] + vp[2] * lc[2]) / Vn
+            phi = (w[0] * nc[0] + w[1] * nc[1] + w[2] * nc[2]) / Vn
+            fx, fy, mz = creep_forces_nb(ct, a, b, N, xi, eta, phi, mu, G, nu)
+            Fc = fx * t + fy * lc + N * nc
+            F += Fc
+            M += np.cross(rr, Fc) + mz * nc
+            rec[side, q, R_VALID] = 1.0
+            rec[side, q, R_N] = N
+            rec[side, q, R_XI] = xi
+            rec[side, q, R_ETA] = eta
+            rec[side, q, R_SPIN] = phi
+            rec[side, q, R_A] = a
+            rec[side, q, R_B] = b
+            rec[side, q, R_WHEEL_Y] = vals[q, F_WHEEL_Y]
+            rec[side, q, R_RAIL_Y] = vals[q, F_RAIL_Y]
+            rec[side, q, R_DELTA] = vals[q, F_DELTA]
+            rec[side, q, R_FX] = fx
+            rec[side, q, R_FY] = fy
+            rec[side, q, R_SPEED] = V
+            rec[side, q, R_PEN] = pen
+            rec[side, q, R_S] = s
+            rec[side, q, R_YREL] = y_rel
+            rec[side, q, R_YAW] = yaw
+            rec[side, q, R_FLAT] = Fc[0] * nl[0] + Fc[1] * nl[1] + Fc[2] * nl[2]
+            rec[side, q, R_FVERT] = Fc[0] * up[0] + Fc[1] * up[1] + Fc[2] * up[2]
+    Ml = R.T @ M
+    for j in range(3):
+        f_out[j] = F[j]
+        f_out[3 + j] = Ml[j]
+    return s, status
+
+
+@njit(cache=True)
+def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f, rec, status):
+    """Forces on ``n_ws`` wheelset nodes; ``q``/``qt``/``f`` are the concatenated 6-coordinate
+    blocks of the nodes (``qref`` their reference coordinates); ``fields[i]``/``rigid[i]`` the
+    packed contact table of wheelset i (all on the same y grid); ``rec`` (n_ws, 2, 3, N_REC)."""
+    n_ws = s_state.size
+    p = np.empty(3)
+    v = np.empty(3)
+    wl = np.empty(3)
+    fo = np.empty(6)
+    for i in range(n_ws):
+        o = 6 * i
+        for j in range(3):
+            p[j] = qref[o + j] + q[o + j]
+            v[j] = qt[o + j]
+            wl[j] = qt[o + 3 + j]
+        R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        s, st = wheelset_forces(p, R, v, wl, s_state[i], trk, s0, ds, fields[i], rigid[i], ty0, tdy,
+                                par, ct, fo, rec[i])
+        s_state[i] = s
+        status[i] = st
+        for j in range(6):
+            f[o + j] = fo[j]
