@@ -34,7 +34,11 @@ slip length ``d_j = a/(1-nu) [sqrt(eta'^2 + (1-phi'^2)(xi' - phi' y_j/a)^2) + et
 (whole strip slides if ``|phi'| >= 1`` or ``d_j >= a_j``), adhesion zone ``x > 2 d_j - a_j`` with the
 analytic tractions ``q_x = (mu p0/a) kappa [sqrt(a_j^2 - x^2) - sqrt((a_j - d_j)^2 - (x - d_j)^2)]``,
 ``q_y = (mu p0/a) [lambda sqrt(a_j^2 - x^2) - lambda' sqrt((a_j - d_j)^2 - (x - d_j)^2)]``, zero local
-slip there (brief 4.2 step 8); the slip zone keeps the FASTSIM tractions and slip (as CONTACT does).
+slip there (brief 4.2 step 8); the cells take the exact cell average of these
+expressions (closed-form integrals) instead of the centre value in the leading cell and in the three
+adhesion cells next to the slip boundary, because the no-slip traction is singular like 1/sqrt at the
+trailing edge and centre sampling loses ~5 % of the linear-theory force at nx = 50 (CONTACT samples
+at centres); the slip zone keeps the FASTSIM tractions and slip (as CONTACT does).
 Strip-theory tractions are capped at the local traction bound (Coulomb; CONTACT does not cap -- the
 cap is inactive in all reference cases, see tests).
 """
@@ -82,6 +86,35 @@ def _strip_theory(a, nu, xi_p, eta_p, phi_p, y, aj):
     kap = ex / den
     lam = ey / den
     return dd, kap, lam, lam - phi_p, dd >= aj
+
+
+@njit(cache=True)
+def _sqrt_int(x, c, r):
+    """Antiderivative of sqrt(r^2 - (x - c)^2) (zero outside |x - c| <= r, clipped)."""
+    u = x - c
+    if u >= r:
+        return 0.25 * math.pi * r * r
+    if u <= -r:
+        return -0.25 * math.pi * r * r
+    return 0.5 * (u * math.sqrt(r * r - u * u) + r * r * math.asin(u / r))
+
+
+@njit(cache=True)
+def _strip_sq(x, dxj, avg, aj, dd, ad):
+    """(sq_cnt, sq_adh) of the strip-theory tractions for the cell centred at x: exact cell
+    averages if ``avg`` (cells next to the slip boundary, where the no-slip traction is singular
+    like 1/sqrt and the midpoint rule loses ~5 % of the force at nx = 50, and the leading cell),
+    centre values elsewhere."""
+    if avg:
+        xl = x - 0.5 * dxj
+        xh = x + 0.5 * dxj
+        sq_cnt = (_sqrt_int(xh, 0.0, aj) - _sqrt_int(xl, 0.0, aj)) / dxj
+        sq_adh = (_sqrt_int(xh, dd, ad) - _sqrt_int(xl, dd, ad)) / dxj
+        return sq_cnt, sq_adh
+    sq_cnt = math.sqrt(max(0.0, aj * aj - x * x))
+    xd = x - dd
+    sq_adh = math.sqrt(max(0.0, ad * ad - xd * xd))
+    return sq_cnt, sq_adh
 
 
 @njit(cache=True)
@@ -194,9 +227,7 @@ def _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modu
                     x = aj - (i + 0.5) * dxj
                     if x <= xlim:
                         break
-                    sq_cnt = math.sqrt(max(0.0, aj * aj - x * x))
-                    xd = x - dd
-                    sq_adh = math.sqrt(max(0.0, ad * ad - xd * xd))
+                    sq_cnt, sq_adh = _strip_sq(x, dxj, i == 0 or x - xlim < 3.0 * dxj, aj, dd, ad)
                     qx = mup0a * kap * (sq_cnt - sq_adh)
                     qy = mup0a * (lam * sq_cnt - lamp * sq_adh)
                     g = mu * pressure[j, i]
@@ -225,6 +256,127 @@ def _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modu
             sy = slip_y[j, i]
             if sx != 0.0 or sy != 0.0:
                 sds += math.sqrt((qx * qx + qy * qy) * (sx * sx + sy * sy))
+        da = dxj * dy
+        fx += sfx * da
+        fy += sfy * da
+        mz += smz * da
+        diss += sds * da
+    return fx, fy, mz, diss
+
+
+@njit(cache=True)
+def _totals_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                 method_code, bound_code, nx, ny, table, lead=1.0):
+    """Totals (fx, fy, mz, dissipation) of the same algorithm as :func:`_patch_core` on the same
+    (nx, ny) grid, in one pass without cell arrays (no allocation): the FASTSIM march state is
+    carried through the strip-theory adhesion zone while the strip-theory traction is summed.
+    ``lead`` is the length of the first march step in cells: 1.0 is CONTACT's implicit Euler step
+    (the cell-array algorithm); 0.5 starts the march at the leading edge itself, which removes the
+    first-order lag of the stick traction on coarse grids (used by the creep-force law)."""
+    pi = math.pi
+    G = shear_modulus
+    nu = poisson
+    aob = a / b
+    c11, c22, c23 = _kalker_c123(aob, nu, table)
+    L1 = 8.0 * a / (3.0 * c11 * G)
+    L2 = 8.0 * a / (3.0 * c22 * G)
+    L3 = pi * a * math.sqrt(aob) / (4.0 * c23 * G)
+    p0 = 1.5 * normal_force / (pi * a * b)
+    parabolic = bound_code == BOUND_PARABOLIC
+    if parabolic:
+        pscale = 2.0 * normal_force / (pi * a * b)
+    else:
+        pscale = p0
+    fastrip = method_code == METHOD_FASTRIP
+    xi_p = 0.0
+    eta_p = 0.0
+    phi_p = 0.0
+    if fastrip:
+        kfac = 2.0 * (1.0 - nu) * G / (pi * pi * mu * p0)
+        xi_p = -kfac * c11 * creepage_x
+        eta_p = -kfac * c22 * creepage_y
+        phi_p = -3.0 * G * math.sqrt(a * b) * c23 * spin / (2.0 * pi * mu * p0)
+    wx0 = creepage_x / L1
+    wy0 = creepage_y / L2
+    wsp = spin / L3
+    dy = 2.0 * b / ny
+    inva2 = 1.0 / (a * a)
+    mup0a = mu * p0 / a
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    diss = 0.0
+    for j in range(ny):
+        y = -b + (j + 0.5) * dy
+        r = 1.0 - (y / b) * (y / b)
+        aj = a * math.sqrt(r)
+        dxj = 2.0 * aj / nx
+        incx = (wx0 - wsp * y) * dxj
+        inc_y0 = wy0 * dxj
+        inc_ys = wsp * dxj
+        l1dx = L1 / dxj
+        l2dx = L2 / dxj
+        xlim = aj
+        dd = 0.0
+        kap = 0.0
+        lam = 0.0
+        lamp = 0.0
+        if fastrip:
+            dd, kap, lam, lamp, full = _strip_theory(a, nu, xi_p, eta_p, phi_p, y, aj)
+            if not full:
+                xlim = 2.0 * dd - aj
+        ad = aj - dd
+        pxp = 0.0
+        pyp = 0.0
+        sfx = 0.0
+        sfy = 0.0
+        smz = 0.0
+        sds = 0.0
+        for i in range(nx):
+            x = aj - (i + 0.5) * dxj
+            q = r - x * x * inva2
+            if q < 0.0:
+                q = 0.0
+            if parabolic:
+                pz = pscale * q
+            else:
+                pz = pscale * math.sqrt(q)
+            if i == 0:
+                tx = -lead * incx
+                ty = -lead * (inc_y0 + inc_ys * x)
+            else:
+                tx = pxp - incx
+                ty = pyp - inc_y0 - inc_ys * x
+            g = mu * pz
+            t2 = tx * tx + ty * ty
+            if t2 > g * g:
+                sc = g / math.sqrt(t2)
+                qx = tx * sc
+                qy = ty * sc
+                ssx = l1dx * (qx - tx)
+                ssy = l2dx * (qy - ty)
+            else:
+                qx = tx
+                qy = ty
+                ssx = 0.0
+                ssy = 0.0
+            pxp = qx
+            pyp = qy
+            if x > xlim:
+                sq_cnt, sq_adh = _strip_sq(x, dxj, i == 0 or x - xlim < 3.0 * dxj, aj, dd, ad)
+                qx = mup0a * kap * (sq_cnt - sq_adh)
+                qy = mup0a * (lam * sq_cnt - lamp * sq_adh)
+                t2 = qx * qx + qy * qy
+                if t2 > g * g:
+                    sc = g / math.sqrt(t2)
+                    qx *= sc
+                    qy *= sc
+            else:
+                if ssx != 0.0 or ssy != 0.0:
+                    sds += math.sqrt((qx * qx + qy * qy) * (ssx * ssx + ssy * ssy))
+            sfx += qx
+            sfy += qy
+            smz += x * qy - y * qx
         da = dxj * dy
         fx += sfx * da
         fy += sfy * da
@@ -294,8 +446,8 @@ def _solve_many(a, b, fn, cx, cy, sp, mu, G, nu, method_code, bound_code, nx, ny
                     strip_y_out[k, j] = syv[j]
                     strip_d_out[k, j] = sdiss[j]
             else:
-                r = _patch_core(a[k], b[k], fn[k], cx[k], cy[k], sp[k], mu[k], G[k], nu[k],
-                                method_code, bound_code, px, py, sx, sy, pz, syv, sdx, table)
+                r = _totals_core(a[k], b[k], fn[k], cx[k], cy[k], sp[k], mu[k], G[k], nu[k],
+                                 method_code, bound_code, nx, ny, table, 1.0)
             out[0, k] = r[0]
             out[1, k] = r[1]
             out[2, k] = r[2]

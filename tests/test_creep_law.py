@@ -1,0 +1,97 @@
+"""Creep-force law (FaStrip table) against solve_patch(method="fastrip") and basic physics."""
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+from contact.creep_law import creep_forces, creep_forces_nb, creep_table
+from contact.errors import ContactError
+from contact.kalker import kalker_coefficients
+from contact.tangential import solve_patches
+
+G, NU, MU, N = 82e9, 0.28, 0.3, 8e4
+
+
+def _grid():
+    """a/b in [0.2, 5]; scaled creepage magnitude s (s = 1: linear force = mu N) from the linear
+    range (0.01) to full slip (20); pure, combined, with and without spin."""
+    rows = []
+    dirs = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0.7, 0, 0.7), (0, 0.7, 0.7), (0, 0.7, -0.7),
+            (0.6, 0.6, 0.5), (0.5, -0.5, 0.7)]
+    for aob in (0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0):
+        c = 6e-3
+        a, b = c * math.sqrt(aob), c / math.sqrt(aob)
+        c11, c22, c23, _ = kalker_coefficients(aob, NU)
+        k = MU * N / (G * c * c)
+        for s in (0.01, 0.1, 0.3, 0.6, 1.0, 2.0, 5.0, 20.0):
+            for d in dirs:
+                rows.append((a, b, d[0] * s * k / c11, d[1] * s * k / c22, d[2] * s * k / (c * c23),
+                             d[2] * s))
+    return np.array(rows)
+
+
+def test_agrees_with_fastrip_within_5_percent_of_mu_n():
+    g = _grid()
+    ref = solve_patches(g[:, 0], g[:, 1], N, g[:, 2], g[:, 3], g[:, 4], MU, G, NU, method="fastrip")
+    fx, fy, mz = creep_forces(g[:, 0], g[:, 1], N, g[:, 2], g[:, 3], g[:, 4], MU, G, NU)
+    err = np.maximum(np.abs(fx - ref.fx), np.abs(fy - ref.fy)) / (MU * N)
+    # FaStrip itself jumps by up to ~7 % of mu N where the strip-theory spin |phi'| crosses 1
+    # (CONTACT's rule: all strips slide for |phi'| >= 1); a smooth table cannot follow the jump,
+    # and interpolation cells straddling that surface smear it: points with 0.7 <= |phi'| <= 1.5
+    # are checked against a wider 10 % band (measured max 5.8 % at phi' = -1.4, a/b = 2).
+    near = (np.abs(g[:, 5]) >= 0.7) & (np.abs(g[:, 5]) <= 1.5)
+    assert err[~near].max() <= 0.05
+    assert err[near].max() <= 0.10
+    assert np.median(err) <= 0.01
+
+
+def test_linear_range_and_saturation():
+    a, b = 7e-3, 5e-3
+    c = math.sqrt(a * b)
+    c11, c22, c23, _ = kalker_coefficients(a / b, NU)
+    fx, fy, mz = creep_forces(a, b, N, 1e-6, 0.0, 0.0, MU, G, NU)
+    assert fx == pytest.approx(-G * c * c * c11 * 1e-6, rel=0.03) and abs(fy) < 1e-6 * abs(fx)
+    fx, fy, mz = creep_forces(a, b, N, 0.3, -0.2, 0.0, MU, G, NU)
+    assert math.hypot(fx, fy) == pytest.approx(MU * N, rel=0.005)
+    assert math.hypot(fx, fy) <= MU * N * 1.005
+
+
+def test_zero_symmetry_and_bound_on_random_contacts():
+    rng = np.random.default_rng(5)
+    m = 2000
+    a = rng.uniform(2e-3, 1e-2, m)
+    b = rng.uniform(2e-3, 1e-2, m)
+    cx, cy, sp = rng.normal(0, 3e-3, m), rng.normal(0, 3e-3, m), rng.normal(0, 2.0, m)
+    nn = rng.uniform(1e3, 1.5e5, m)
+    mu = rng.uniform(0.1, 0.6, m)
+    fx, fy, mz = creep_forces(a, b, nn, cx, cy, sp, mu, G, NU)
+    assert np.all(np.isfinite(fx) & np.isfinite(fy) & np.isfinite(mz))
+    assert np.all(np.hypot(fx, fy) <= mu * nn * 1.005)
+    rx, ry, rz = creep_forces(a, b, nn, -cx, -cy, -sp, mu, G, NU)
+    assert np.allclose(rx, -fx) and np.allclose(ry, -fy) and np.allclose(rz, -mz)
+    mx, my, mmz = creep_forces(a, b, nn, cx, -cy, -sp, mu, G, NU)     # mirror in y
+    tol = 1e-5 * mu * nn  # table nodes mirror each other to rounding of the FaStrip sums
+    assert np.all(np.abs(mx - fx) <= tol) and np.all(np.abs(my + fy) <= tol)
+    assert creep_forces(5e-3, 4e-3, N, 0.0, 0.0, 0.0, MU, G, NU) == (0.0, 0.0, 0.0)
+
+
+@njit(cache=True)
+def _scalar(table):
+    return creep_forces_nb(table, 6e-3, 4e-3, 8e4, 1e-3, -5e-4, 0.2, 0.3, 82e9, 0.28)
+
+
+def test_scalar_compiled_form_matches_batch():
+    r = _scalar(creep_table(NU))
+    assert r == pytest.approx(creep_forces(6e-3, 4e-3, 8e4, 1e-3, -5e-4, 0.2, 0.3, 82e9, NU), rel=1e-12)
+
+
+@pytest.mark.parametrize("kw, name", [(dict(normal_force=-1.0), "normal_force"), (dict(a=0.0), "a"),
+                                      (dict(mu=0.0), "mu"), (dict(spin=float("nan")), "spin"),
+                                      (dict(poisson=0.7), "poisson")])
+def test_bad_input(kw, name):
+    args = dict(a=6e-3, b=4e-3, normal_force=N, creepage_x=1e-3, creepage_y=0.0, spin=0.0, mu=MU,
+                shear_modulus=G, poisson=NU)
+    args.update(kw)
+    with pytest.raises(ContactError, match=name):
+        creep_forces(**args)
