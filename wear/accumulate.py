@@ -1,0 +1,265 @@
+"""Wear depth and wear area per wheel from recorded contact samples (batched, compiled).
+
+For every valid patch record: FaStrip (or FASTSIM) cell solution with
+``contact.tangential.patch_cells_nb`` into per-block scratch buffers, the wear law per cell and the
+strip sum (:func:`wear.depth.strip_wear_nb`, Eq. 2-5), the circumferential factor
+``v Δt / (2π R)`` (Eq. 6) and the conservative mapping onto the wheel's profile node grid
+(:func:`wear.depth.deposit_strips_nb`). Nothing of size (patches x cells) is ever stored: the
+samples are processed in chunks of ``chunk_patches`` valid records, so the memory is O(chunk)
+plus O(blocks x wheels x nodes). Blocks of a chunk run in parallel with numba threads (one thread
+is the serial case); the partition depends only on the chunk size, so results do not depend on
+the thread count.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
+from contact.tangential import (BOUND_ELLIPTIC, BOUND_PARABOLIC, METHOD_FASTRIP, METHOD_FASTSIM,
+                                patch_cells_nb)
+from wear.depth import (MAPPING_ARC, NOMINAL_RADIUS, ProfileGrid, WearModel, _interp_nb,
+                        _mapping_code, deposit_strips_nb, strip_wear_nb)
+from wear.errors import WearError
+from wear.samples import WHEEL_NAMES, ContactSamples, wheel_sides
+
+__all__ = ["WearSettings", "WearResult", "accumulate_wear"]
+
+_METHODS = {"fastrip": METHOD_FASTRIP, "fastsim": METHOD_FASTSIM}
+_BOUNDS = {"elliptic": BOUND_ELLIPTIC, "parabolic": BOUND_PARABOLIC}
+
+
+@dataclass(frozen=True)
+class WearSettings:
+    """Settings of the wear computation (SI).
+
+    ``model`` wear law and density; ``method`` "fastrip"/"fastsim"; ``cells=(nx, ny)`` per patch
+    (paper: 50 x 50); ``bound`` "elliptic"/"parabolic"; ``shear_modulus`` [Pa] and ``poisson`` of
+    wheel/rail steel (E = 210 GPa, ν = 0.28 -> G = 82 GPa); ``nominal_radius`` R of Eq. 6 [m];
+    ``mapping`` "arc"/"tangent" (:mod:`wear.depth`); profile ``grid`` (n, y_min, y_max);
+    ``chunk_patches`` valid records per compiled call; ``lateral_axis``: direction of the
+    patch's lateral axis (and of creepage_y, spin) in the samples -- "track" (default: the
+    track's lateral axis, left positive, so +y is the field side on left wheels and the flange
+    side on right wheels) or "field" (field side positive on every wheel).
+    """
+
+    model: WearModel = field(default_factory=WearModel)
+    method: str = "fastrip"
+    cells: tuple = (50, 50)
+    bound: str = "elliptic"
+    shear_modulus: float = 82.0e9
+    poisson: float = 0.28
+    nominal_radius: float = NOMINAL_RADIUS
+    mapping: str = "arc"
+    grid: tuple = DEFAULT_WHEEL_GRID
+    chunk_patches: int = 65536
+    lateral_axis: str = "track"
+
+    def __post_init__(self):
+        if self.lateral_axis not in ("track", "field"):
+            raise WearError("lateral_axis", f"must be 'track' or 'field', got {self.lateral_axis!r}")
+        if not isinstance(self.model, WearModel):
+            raise WearError("model", "must be a WearModel")
+        if self.method not in _METHODS:
+            raise WearError("method", f"must be one of {sorted(_METHODS)}, got {self.method!r}")
+        if self.bound not in _BOUNDS:
+            raise WearError("bound", f"must be one of {sorted(_BOUNDS)}, got {self.bound!r}")
+        try:
+            nx, ny = (int(v) for v in self.cells)
+        except (TypeError, ValueError):
+            raise WearError("cells", f"must be a pair (nx, ny), got {self.cells!r}") from None
+        if not (1 <= nx <= 1000 and 1 <= ny <= 1000):
+            raise WearError("cells", f"nx, ny must be in 1 ... 1000, got {self.cells!r}")
+        for name, lo, hi in (("shear_modulus", 1e9, 1e12), ("poisson", 0.0, 0.4999),
+                             ("nominal_radius", 0.05, 2.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise WearError(name, f"must be in [{lo:g}, {hi:g}], got {v!r}")
+        _mapping_code(self.mapping)
+        if not (isinstance(self.chunk_patches, int) and self.chunk_patches >= 1):
+            raise WearError("chunk_patches", f"must be an integer >= 1, got {self.chunk_patches!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class WearResult:
+    """Wear of the wheels over the simulated samples (SI).
+
+    ``y`` (n,) profile node positions [m]; ``depth`` (n_wheels, n) wear depth normal to the
+    surface [m]; ``area`` (n_wheels,) removed cross-section ∫W dσ [m²]; ``mass`` (n_wheels,)
+    removed mass summed over the cells [kg]; ``lost_area`` (n_wheels,) area that fell outside the
+    node grid [m²]; ``distance`` Σ v Δt [m]; ``n_patches`` valid records used; ``grids`` the
+    :class:`ProfileGrid` per wheel; ``wheel_names``.
+    """
+
+    y: np.ndarray
+    depth: np.ndarray
+    area: np.ndarray
+    mass: np.ndarray
+    lost_area: np.ndarray
+    distance: float
+    n_patches: int
+    grids: tuple
+    wheel_names: tuple
+
+    @property
+    def area_mm2(self) -> np.ndarray:
+        return self.area * 1e6
+
+    @property
+    def total_area_mm2(self) -> float:
+        return float(self.area.sum() * 1e6)
+
+
+@njit(cache=True)
+def _patch_cells(a, b, N, cx, cy, sp, mu, G, nu, method_code, bound_code, px, py, sx, sy, pz,
+                 syv, sdx):
+    """patch_cells_nb with the method/bound codes as literal constants at each call site, so the
+    compiler can specialise the cell loop (measured ~1.5x faster than passing them through)."""
+    if method_code == METHOD_FASTRIP:
+        if bound_code == BOUND_ELLIPTIC:
+            return patch_cells_nb(a, b, N, cx, cy, sp, mu, G, nu, METHOD_FASTRIP, BOUND_ELLIPTIC,
+                                  px, py, sx, sy, pz, syv, sdx)
+        return patch_cells_nb(a, b, N, cx, cy, sp, mu, G, nu, METHOD_FASTRIP, BOUND_PARABOLIC,
+                              px, py, sx, sy, pz, syv, sdx)
+    if bound_code == BOUND_ELLIPTIC:
+        return patch_cells_nb(a, b, N, cx, cy, sp, mu, G, nu, METHOD_FASTSIM, BOUND_ELLIPTIC,
+                              px, py, sx, sy, pz, syv, sdx)
+    return patch_cells_nb(a, b, N, cx, cy, sp, mu, G, nu, METHOD_FASTSIM, BOUND_PARABOLIC,
+                          px, py, sx, sy, pz, syv, sdx)
+
+
+@njit(cache=True, parallel=True)
+def _wear_kernel(N, cx, cy, sp, a, b, mu, wy, ca, v, dt, wheel, sides, G, nu, method_code,
+                 bound_code, nx, ny, law_code, prm, density, radius, mapping_code, y_edges,
+                 sig_edges, nblk, depth_acc, mass_acc, lost_acc):
+    """Accumulate node depth (nblk, n_wheels, n), mass and lost area (nblk, n_wheels) for m
+    patches (1-D input arrays); blocks are contiguous ranges of patches, one scratch set each."""
+    m = N.shape[0]
+    per = (m + nblk - 1) // nblk
+    two_pi_r = 2.0 * math.pi * radius
+    for blk in prange(nblk):
+        px = np.empty((ny, nx))
+        py = np.empty((ny, nx))
+        sx = np.empty((ny, nx))
+        sy = np.empty((ny, nx))
+        pz = np.empty((ny, nx))
+        syv = np.empty(ny)
+        sdx = np.empty(ny)
+        sdep = np.empty(ny)
+        i0 = blk * per
+        i1 = min(m, i0 + per)
+        for k in range(i0, i1):
+            _patch_cells(a[k], b[k], N[k], cx[k], cy[k], sp[k], mu[k], G, nu, method_code,
+                         bound_code, px, py, sx, sy, pz, syv, sdx)
+            dyv = 2.0 * b[k] / ny
+            mass = strip_wear_nb(px, py, sx, sy, pz, sdx, dyv, v[k], law_code, prm, density, sdep)
+            w = wheel[k]
+            step = v[k] * dt[k]
+            mass_acc[blk, w] += mass * step
+            if mass == 0.0:
+                continue
+            fac = step / two_pi_r
+            for j in range(ny):
+                sdep[j] *= fac
+            side = sides[w]
+            if mapping_code == MAPPING_ARC:
+                centre = _interp_nb(wy[k], y_edges, sig_edges[w])
+                lost = deposit_strips_nb(syv, dyv, sdep, centre, 1.0, side, sig_edges[w],
+                                         depth_acc[blk, w])
+            else:
+                lost = deposit_strips_nb(syv, dyv, sdep, wy[k], math.cos(ca[k]), side, y_edges,
+                                         depth_acc[blk, w])
+            lost_acc[blk, w] += lost
+
+
+def _grids(profiles, n_wheels, grid) -> tuple:
+    if isinstance(profiles, WheelProfile):
+        profiles = [profiles] * n_wheels
+    try:
+        profiles = list(profiles)
+    except TypeError:
+        raise WearError("profiles", "must be a WheelProfile or a sequence of one per wheel") from None
+    if len(profiles) != n_wheels:
+        raise WearError("profiles", f"needs one profile per wheel ({n_wheels}), got {len(profiles)}")
+    cache = {}
+    out = []
+    for p in profiles:
+        if not isinstance(p, WheelProfile):
+            raise WearError("profiles", f"must be WheelProfile objects, got {type(p).__name__}")
+        if id(p) not in cache:
+            cache[id(p)] = ProfileGrid.for_profile(p, *grid)
+        out.append(cache[id(p)])
+    return tuple(out)
+
+
+def accumulate_wear(samples: ContactSamples, profiles, settings: WearSettings | None = None,
+                    threads: int | None = None) -> WearResult:
+    """Wear depth per profile node, wear area and mass per wheel from contact ``samples``.
+
+    ``profiles``: the current wheel profile (one :class:`WheelProfile` for all wheels, or one per
+    wheel, index order 1L, 1R, 2L, ...); wheel sides: even index left (+1), odd right (-1).
+    ``threads``: numba threads for this call (default: numba's setting). Depth is the
+    circumferential average over the run (Eq. 6) normal to the surface, on the grid of
+    ``settings.grid``.
+    """
+    if not isinstance(samples, ContactSamples):
+        raise WearError("samples", f"must be ContactSamples, not {type(samples).__name__}")
+    st = settings or WearSettings()
+    nw = samples.n_wheels
+    grids = _grids(profiles, nw, st.grid)
+    n = grids[0].n
+    y_edges = np.ascontiguousarray(grids[0].y_edges)
+    sig_edges = np.ascontiguousarray(np.stack([g.sigma_edges for g in grids]))
+    sides = wheel_sides(nw) if st.lateral_axis == "track" else np.ones(nw, dtype=np.int64)
+    nx, ny = (int(c) for c in st.cells)
+    depth = np.zeros((nw, n))
+    mass = np.zeros(nw)
+    lost = np.zeros(nw)
+    prm = np.ascontiguousarray(st.model.params_array)
+    old_threads = numba.get_num_threads()
+    if threads is not None:
+        if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
+            raise WearError("threads", f"must be in 1 ... {numba.config.NUMBA_NUM_THREADS}, got {threads!r}")
+        numba.set_num_threads(threads)
+    try:
+        per_sample = max(1, nw * samples.n_patch_max)
+        step = max(1, st.chunk_patches // per_sample)
+        n_used = 0
+        for s0 in range(0, samples.n_samples, step):
+            s1 = min(samples.n_samples, s0 + step)
+            vmask = samples.valid[s0:s1]
+            isamp, iwh, ipat = np.nonzero(vmask)
+            m = isamp.size
+            if m == 0:
+                continue
+            n_used += m
+
+            def take(name):
+                return np.ascontiguousarray(getattr(samples, name)[s0:s1][isamp, iwh, ipat])
+
+            v = np.ascontiguousarray(samples.patch_speed(isamp + s0, iwh, ipat))
+            dtv = np.ascontiguousarray(samples.dt[s0:s1][isamp])
+            nblk = max(1, min(64, m // 256))
+            d_acc = np.zeros((nblk, nw, n))
+            m_acc = np.zeros((nblk, nw))
+            l_acc = np.zeros((nblk, nw))
+            _wear_kernel(take("normal_force"), take("creepage_x"), take("creepage_y"),
+                         take("spin"), take("a"), take("b"), take("mu"), take("wheel_y"),
+                         take("contact_angle"), v, dtv, iwh.astype(np.int64), sides,
+                         float(st.shear_modulus), float(st.poisson), _METHODS[st.method],
+                         _BOUNDS[st.bound], nx, ny, st.model.law_code, prm,
+                         float(st.model.density), float(st.nominal_radius),
+                         _mapping_code(st.mapping), y_edges, sig_edges, nblk, d_acc, m_acc, l_acc)
+            depth += d_acc.sum(axis=0)
+            mass += m_acc.sum(axis=0)
+            lost += l_acc.sum(axis=0)
+    finally:
+        numba.set_num_threads(old_threads)
+    area = np.array([depth[w] @ grids[w].dsigma for w in range(nw)])
+    names = WHEEL_NAMES if nw == len(WHEEL_NAMES) else tuple(f"wheel{i}" for i in range(nw))
+    depth.setflags(write=False)
+    return WearResult(grids[0].y, depth, area, mass, lost, samples.distance, n_used, grids, names)

@@ -1,0 +1,210 @@
+"""Profile update of the wear loop: smoothing, step control and the worn profile (brief §6).
+
+Order used here (documented choice): the simulated depth is first **smoothed** (moving average,
+window 5 % of the wear band, odd number of nodes, area conserving), then **scaled** so that its
+peak over all wheels equals the depth step Δd (0.01 mm, paper §3.2) -- smoothing first keeps a
+single noisy node from setting the step. The scale factor ``k = Δd / max W`` also scales the
+distance: the step represents ``k · D_sim`` of running (wear assumed linear in distance within a
+step). Material is then removed **normal to the surface** and the result resampled on the node
+grid (1201 nodes over -65 ... +60 mm); the part of the original profile outside the grid (the
+flange back, -70 ... -65 mm) is kept unchanged, so the flange back stays fixed.
+
+Guard rails (:class:`WearError`, field "depth"): negative/non-finite depth, a step deeper than
+``max_step_depth``, a worn surface that folds over (lateral coordinate no longer increasing:
+self-intersecting) and a jagged result (curvature change above ``max_curvature_change``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
+from wear.depth import ProfileGrid, _arr
+from wear.errors import WearError
+
+__all__ = ["DEFAULT_DELTA_D", "StepScale", "ProfileUpdate", "scale_to_step", "smoothing_window",
+           "smooth_depth", "worn_profile", "update_profiles"]
+
+DEFAULT_DELTA_D = 1.0e-5          #: m, wear-depth step Δd = 0.01 mm [P §3.2]
+DEFAULT_WINDOW_FRACTION = 0.05    #: moving-average window / wear-band width [P §3.2]
+
+
+@dataclass(frozen=True)
+class StepScale:
+    """Result of :func:`scale_to_step`: ``factor`` k, scaled ``depth`` [m], ``distance`` of the
+    step [m] (k x simulated distance)."""
+
+    factor: float
+    depth: np.ndarray
+    distance: float
+
+
+def scale_to_step(depth, distance: float, delta_d: float = DEFAULT_DELTA_D) -> StepScale:
+    """Scale ``depth`` (n,) or (n_wheels, n) [m], accumulated over ``distance`` [m] of running, so
+    that its peak equals ``delta_d`` [m] (default 0.01 mm). Returns the factor, scaled depth and the
+    mileage the step represents."""
+    if not (isinstance(delta_d, (int, float)) and math.isfinite(delta_d) and delta_d > 0):
+        raise WearError("delta_d", f"depth step must be > 0 m, got {delta_d!r}")
+    if not (isinstance(distance, (int, float)) and math.isfinite(distance) and distance > 0):
+        raise WearError("distance", f"simulated distance must be > 0 m, got {distance!r}")
+    d = _arr("depth", depth)
+    if np.any(d < 0):
+        raise WearError("depth", "wear depth must be >= 0")
+    peak = float(d.max()) if d.size else 0.0
+    if peak <= 0.0:
+        raise WearError("depth", "no wear (peak depth 0): the step length is undefined")
+    k = delta_d / peak
+    return StepScale(k, d * k, k * float(distance))
+
+
+def _band_width(d: np.ndarray, y: np.ndarray, threshold: float) -> float:
+    peak = d.max()
+    if peak <= 0:
+        return 0.0
+    idx = np.nonzero(d > threshold * peak)[0]
+    h = y[1] - y[0]
+    return float(y[idx[-1]] - y[idx[0]] + h)
+
+
+def smoothing_window(depth, y, window_fraction: float = DEFAULT_WINDOW_FRACTION,
+                     window: float | None = None, band_threshold: float = 0.01) -> int:
+    """Odd number of nodes of the moving average: ``window`` [m] if given, else
+    ``window_fraction`` x width of the wear band (nodes whose depth exceeds ``band_threshold`` x
+    the peak). Raises :class:`WearError` ("window") if it exceeds the profile grid."""
+    y = _arr("y", y, 1)
+    d = _arr("depth", depth, 1)
+    h = float(y[1] - y[0])
+    if window is not None:
+        if not (isinstance(window, (int, float)) and math.isfinite(window) and window >= 0):
+            raise WearError("window", f"must be a length >= 0 m, got {window!r}")
+        width = float(window)
+    else:
+        if not (isinstance(window_fraction, (int, float)) and math.isfinite(window_fraction)
+                and 0 <= window_fraction):
+            raise WearError("window_fraction", f"must be >= 0, got {window_fraction!r}")
+        width = window_fraction * _band_width(d, y, band_threshold)
+    nodes = int(round(width / h))
+    if nodes % 2 == 0:
+        nodes += 1
+    if nodes > y.size:
+        raise WearError("window", f"smoothing window of {nodes} nodes ({width * 1e3:.2f} mm) is "
+                                  f"larger than the profile grid ({y.size} nodes, "
+                                  f"{(y[-1] - y[0]) * 1e3:.2f} mm)")
+    return max(nodes, 1)
+
+
+def smooth_depth(depth, grid: ProfileGrid, window_fraction: float = DEFAULT_WINDOW_FRACTION,
+                 window: float | None = None, band_threshold: float = 0.01) -> np.ndarray:
+    """Moving-average smoothing of the wear depth (n,) or (n_wheels, n) [m] on ``grid``.
+
+    The window (odd, in nodes) is ``window_fraction`` (5 %) of each wheel's wear band, or the
+    fixed length ``window`` [m]. The average is taken of the removed area per node ``W dσ`` and
+    divided back by ``dσ``, so the wear area ∫ W dσ is conserved (exactly, unless the window
+    reaches the grid ends)."""
+    if not isinstance(grid, ProfileGrid):
+        raise WearError("grid", f"must be a ProfileGrid, not {type(grid).__name__}")
+    d = _arr("depth", depth)
+    if d.shape[-1] != grid.n or d.ndim not in (1, 2):
+        raise WearError("depth", f"must be (n,) or (n_wheels, n) with n = {grid.n}, got {d.shape}")
+    if np.any(d < 0):
+        raise WearError("depth", "wear depth must be >= 0")
+    rows = d.reshape(-1, grid.n)
+    out = np.empty_like(rows)
+    for r, row in enumerate(rows):
+        nodes = smoothing_window(row, grid.y, window_fraction, window, band_threshold)
+        if nodes <= 1 or row.max() <= 0:
+            out[r] = row
+            continue
+        area = row * grid.dsigma
+        sm = np.convolve(area, np.full(nodes, 1.0 / nodes), mode="same")
+        out[r] = sm / grid.dsigma
+    return out.reshape(d.shape)
+
+
+def worn_profile(profile: WheelProfile, depth, grid: ProfileGrid | None = None, *,
+                 name: str | None = None, max_step_depth: float = 0.5e-3,
+                 max_curvature_change: float = 500.0) -> WheelProfile:
+    """Remove the wear ``depth`` (n,) [m, normal to the surface, on ``grid``] from ``profile``.
+
+    Each node (y, dr) moves by ``-W n`` with the outward normal ``n = (-dr', 1)/√(1+dr'²)``, i.e.
+    ``(Δy, Δdr) = W (dr', -1)/√(1+dr'²) = W (-sin δ, -cos δ)`` with δ = atan(-dr'); the moved
+    points are interpolated (cubic) back onto the grid nodes; the original points outside the
+    grid (flange back) are kept. Raises :class:`WearError` ("depth") if the depth is negative,
+    non-finite or deeper than ``max_step_depth`` [m], if the worn surface folds over
+    (self-intersecting) or if the curvature of the removed layer exceeds
+    ``max_curvature_change`` [1/m] (jagged)."""
+    if not isinstance(profile, WheelProfile):
+        raise WearError("profile", f"must be a WheelProfile, not {type(profile).__name__}")
+    grid = grid or ProfileGrid.for_profile(profile, *DEFAULT_WHEEL_GRID)
+    W = _arr("depth", depth, 1)
+    if W.shape[0] != grid.n:
+        raise WearError("depth", f"must have {grid.n} nodes (the grid), got {W.shape[0]}")
+    if np.any(W < 0):
+        i = int(np.argmax(W < 0))
+        raise WearError("depth", f"negative wear depth {W[i]:.3g} m at y = {grid.y[i] * 1e3:.3f} mm")
+    if W.max() > max_step_depth:
+        raise WearError("depth", f"peak {W.max() * 1e3:.4f} mm exceeds the {max_step_depth * 1e3:.3f} mm "
+                                 "allowed in one update step (reduce delta_d)")
+    y = grid.y
+    h = float(y[1] - y[0])
+    dr = profile.dr_at(y)
+    t = profile.slope_at(y)
+    inv = 1.0 / np.sqrt(1.0 + t * t)
+    y_new = y + W * t * inv
+    dr_new = dr - W * inv
+    dy = np.diff(y_new)
+    if np.any(dy <= 0.0):
+        i = int(np.argmax(dy <= 0.0))
+        raise WearError("depth", f"the worn surface folds over (self-intersecting) near "
+                                 f"y = {y[i] * 1e3:.3f} mm: the depth varies too fast for the local "
+                                 "surface curvature")
+    dr_grid = CubicSpline(y_new, dr_new, bc_type="natural", extrapolate=True)(y)
+    change = dr_grid - dr
+    curv = np.abs(np.diff(change, 2)) / (h * h)
+    if curv.size and curv.max() > max_curvature_change:
+        i = int(np.argmax(curv)) + 1
+        raise WearError("depth", f"the worn profile is jagged near y = {y[i] * 1e3:.3f} mm "
+                                 f"(curvature change {curv.max():.3g} 1/m > {max_curvature_change:g}); "
+                                 "smooth the depth or reduce delta_d")
+    y_lo, y_hi = float(y[0]), float(y[-1])
+    keep_lo = profile.y < y_lo - 1e-9
+    keep_hi = profile.y > y_hi + 1e-9
+    y_all = np.concatenate([profile.y[keep_lo], y, profile.y[keep_hi]])
+    dr_all = np.concatenate([profile.dr[keep_lo], dr_grid, profile.dr[keep_hi]])
+    return WheelProfile(y_all, dr_all, name or profile.name, profile.source)
+
+
+@dataclass(frozen=True, eq=False)
+class ProfileUpdate:
+    """One wear-loop update: the new ``profiles`` (one per wheel), the applied ``depth``
+    (n_wheels, n) [m], the ``step_distance`` it represents [m], the scale ``factor`` and the
+    applied wear ``area`` per wheel [m²]."""
+
+    profiles: tuple
+    depth: np.ndarray
+    step_distance: float
+    factor: float
+    area: np.ndarray
+
+
+def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DEFAULT_DELTA_D,
+                    window_fraction: float = DEFAULT_WINDOW_FRACTION, window: float | None = None,
+                    **worn_kw) -> ProfileUpdate:
+    """Smooth, scale to the depth step and apply the wear to each wheel.
+
+    ``profiles`` one :class:`WheelProfile` per wheel, ``depth`` (n_wheels, n) [m] simulated over
+    ``distance`` [m], ``grids`` their :class:`ProfileGrid` objects (e.g. ``WearResult.grids``)."""
+    profiles = list(profiles)
+    grids = list(grids)
+    d = _arr("depth", depth, 2)
+    if not (len(profiles) == len(grids) == d.shape[0]):
+        raise WearError("profiles", f"need one profile and grid per depth row ({d.shape[0]}), got "
+                                    f"{len(profiles)} profiles and {len(grids)} grids")
+    sm = np.stack([smooth_depth(d[w], grids[w], window_fraction, window) for w in range(d.shape[0])])
+    step = scale_to_step(sm, distance, delta_d)
+    new = tuple(worn_profile(p, step.depth[w], grids[w], **worn_kw) for w, p in enumerate(profiles))
+    area = np.array([step.depth[w] @ grids[w].dsigma for w in range(d.shape[0])])
+    return ProfileUpdate(new, step.depth, step.distance, step.factor, area)
