@@ -126,11 +126,12 @@ def _solve_roll(ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws, phi_ma
 
 
 @njit(cache=True)
-def _find_contacts(d, h_s, gap_tol, prominence, max_contacts, out_idx, out_gap):
+def _find_contacts(d, h_s, gap_tol, prominence, max_contacts, out_idx, out_gap, out_prom):
     """Local minima of the gap ``d`` (uniform wheel sampling ``h_s``) that are contact points.
 
-    Writes fractional sample indices (parabolic refinement) and gaps, ordered by index
-    (ascending wheel y, i.e. flange first); returns the count.
+    Writes fractional sample indices (parabolic refinement), gaps and prominences (height of the
+    lowest ridge to another contact point above this one's gap; 1 m when alone), ordered by
+    index (ascending wheel y, i.e. flange first); returns the count.
     """
     n = d.size
     dmin = np.inf
@@ -185,6 +186,18 @@ def _find_contacts(d, h_s, gap_tol, prominence, max_contacts, out_idx, out_gap):
                 kept[a], kept[b] = kept[b], kept[a]
     for q in range(nk):
         i = kept[q]
+        prom = 1.0
+        for r in range(nk):
+            if r == q:
+                continue
+            j = kept[r]
+            lo, hi = (i, j) if i < j else (j, i)
+            ridge = -np.inf
+            for k in range(lo, hi + 1):
+                if d[k] > ridge:
+                    ridge = d[k]
+            prom = min(prom, ridge - d[i])
+        out_prom[q] = prom
         off = 0.0
         dc = d[i]
         if 0 < i < n - 1 and np.isfinite(d[i - 1]) and np.isfinite(d[i + 1]):
@@ -201,7 +214,7 @@ def _find_contacts(d, h_s, gap_tol, prominence, max_contacts, out_idx, out_gap):
 @njit(cache=True)
 def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR,
                    h_s, gap_tol, prominence, phi_max,
-                   out_roll, out_z, out_n, out_idx, out_gap, out_Y):
+                   out_roll, out_z, out_n, out_idx, out_gap, out_Y, out_prom):
     """Contact search for many lateral displacements; arrays are filled in place."""
     nL = ywL.size
     nR = ywR.size
@@ -211,6 +224,7 @@ def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR
     YR = np.empty(nR)
     idx = np.empty(MAX_CONTACTS)
     gap = np.empty(MAX_CONTACTS)
+    prom = np.empty(MAX_CONTACTS)
     for k in range(y_values.size):
         y_ws = y_values[k]
         phi = roll_given[k]
@@ -231,16 +245,17 @@ def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR
         for side in range(2):
             if side == 0:
                 _gaps(ywL, zwL, rzL, ry0L, rhL, y_ws, z_ws, c, s, dL, YL)
-                n = _find_contacts(dL, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap)
+                n = _find_contacts(dL, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap, prom)
                 Yarr = YL
             else:
                 _gaps(ywR, zwR, rzR, ry0R, rhR, y_ws, z_ws, c, s, dR, YR)
-                n = _find_contacts(dR, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap)
+                n = _find_contacts(dR, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap, prom)
                 Yarr = YR
             out_n[k, side] = n
             for q in range(n):
                 out_idx[k, side, q] = idx[q]
                 out_gap[k, side, q] = gap[q]
+                out_prom[k, side, q] = prom[q]
                 i0 = int(math.floor(idx[q]))
                 t = idx[q] - i0
                 i1 = min(i0 + 1, Yarr.size - 1)
@@ -392,8 +407,11 @@ class WheelsetTrack:
         out_idx = np.full((n, 2, MAX_CONTACTS), np.nan)
         out_gap = np.full((n, 2, MAX_CONTACTS), np.nan)
         out_Y = np.full((n, 2, MAX_CONTACTS), np.nan)
+        out_prom = np.full((n, 2, MAX_CONTACTS), np.nan)
         _contact_sweep(y_values, roll_arr, *self._kernel_args(), self.h_s, self.gap_tolerance,
-                       self.prominence, self.max_roll, out_roll, out_z, out_n, out_idx, out_gap, out_Y)
+                       self.prominence, self.max_roll, out_roll, out_z, out_n, out_idx, out_gap, out_Y,
+                       out_prom)
+        self._last_prominence = out_prom
         return y_values, out_roll, out_z, out_n, out_idx, out_gap, out_Y
 
     def _point_properties(self, side, idx, Y, roll):
@@ -462,9 +480,11 @@ class WheelsetTrack:
             idx_s = np.take_along_axis(idx[:, side], order, 1)
             Y_s = np.take_along_axis(Ys[:, side], order, 1)
             gap_s = np.take_along_axis(gaps[:, side], order, 1)
+            prom_s = np.take_along_axis(self._last_prominence[:, side], order, 1)
             props = self._point_properties(side, idx_s, Y_s, rolls[:, None])
             props["track_y"] = Y_s
             props["gap"] = gap_s
+            props["prominence"] = np.where(np.isfinite(idx_s), prom_s, np.nan)
             for k, v in props.items():
                 fields.setdefault(k, np.full((n, 2, MAX_CONTACTS), np.nan))[:, side] = v
         return ContactTable(y=y, roll=rolls, z=zs, n_contacts=ns, **fields,
@@ -508,6 +528,7 @@ class ContactTable:
     curvature_A: np.ndarray
     curvature_B: np.ndarray
     gap: np.ndarray
+    prominence: np.ndarray    #: m, ridge height to the neighbouring contact point above this gap (1 m: alone)
     wheel_names: tuple = ()
     rail_names: tuple = ()
     gauge: float = NOMINAL_GAUGE

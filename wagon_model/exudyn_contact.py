@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets, pack_track,
-                                    parameters)
+from wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets,
+                                    all_wheelsets_jacobian, pack_track, parameters)
 
 
 class WheelRailElement:
@@ -25,7 +25,7 @@ class WheelRailElement:
 
     def __init__(self, mbs, exu_items, node_numbers, tables: list[PackedTable], track_sample: dict,
                  creep_table: np.ndarray, irregularities=None, params: np.ndarray | None = None,
-                 s_initial=None):
+                 s_initial=None, jacobian: bool = True, table_gauge: float | None = None):
         self.mbs = mbs
         self.nodes = list(node_numbers)
         n = len(self.nodes)
@@ -37,7 +37,7 @@ class WheelRailElement:
         self.fields = np.ascontiguousarray(np.stack([t.fields for t in tables]))
         self.rigid = np.ascontiguousarray(np.stack([t.rigid for t in tables]))
         self.ty0, self.tdy = tables[0].y0, tables[0].dy
-        self.trk, self.s0, self.ds = pack_track(track_sample, irregularities)
+        self.trk, self.s0, self.ds = pack_track(track_sample, irregularities, table_gauge)
         self.par = parameters() if params is None else np.asarray(params, dtype=float)
         self.ct = creep_table
         self.qref = np.concatenate([np.asarray(mbs.GetNodeParameter(nd, "referenceCoordinates"), float)
@@ -55,9 +55,19 @@ class WheelRailElement:
             self.calls += 1
             return self.f
 
-        self._uf = force_uf
+        self.J = np.zeros((6 * n, 6 * n))
+
+        def jacobian_uf(mbs_, t, item, q, q_t, f_ode2, f_ode2_t):
+            all_wheelsets_jacobian(np.asarray(q), np.asarray(q_t), self.qref, self.s_state, self.trk,
+                                   self.s0, self.ds, self.fields, self.rigid, self.ty0, self.tdy,
+                                   self.par, self.ct, f_ode2, f_ode2_t, self.J)
+            return self.J
+
+        self._uf, self._ufj = force_uf, jacobian_uf
+        kwargs = dict(jacobianUserFunction=jacobian_uf) if jacobian else {}
         self.object = mbs.AddObject(exu_items.ObjectGenericODE2(
-            nodeNumbers=self.nodes, massMatrix=np.zeros((6 * n, 6 * n)), forceUserFunction=force_uf))
+            nodeNumbers=self.nodes, massMatrix=np.zeros((6 * n, 6 * n)), forceUserFunction=force_uf,
+            **kwargs))
 
     def update_tables(self, tables: list[PackedTable]) -> None:
         """Swap in new contact tables (a profile update) without rebuilding the model."""

@@ -22,8 +22,8 @@ from contact.geometry import ContactTable
 from wagon_model.errors import DerailmentError, SimulationError
 from wagon_model.parameters import LoadState, SgnssWagon
 from wagon_model.suspension import static_deflection
-from wagon_model.suspension_element import (KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER, N_CONN_COLS,
-                                            suspension_forces)
+from wagon_model.suspension_element import (C_A, C_B, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER,
+                                            N_CONN_COLS, suspension_forces, suspension_jacobian)
 from wagon_model.wheel_rail import (N_REC, R_FLAT, R_FVERT, R_N, R_S, R_VALID, R_YAW, R_YREL,
                                     PackedTable, pack_table, parameters)
 
@@ -82,7 +82,7 @@ class WagonModel:
 
     def __init__(self, wagon: SgnssWagon, tables, track_sample: dict, speed, *, irregularities=None,
                  s_start: float = 20.0, layout: WagonLayout = WagonLayout(), y0: float = 0.0,
-                 mu: float | None = None, creep=None, step: float = 5e-3):
+                 mu: float | None = None, creep=None, step: float = 5e-3, jacobian: bool = True):
         import exudyn as exu
         from exudyn import itemInterface as ei
 
@@ -196,7 +196,8 @@ class WagonModel:
         ct = creep if creep is not None else creep_table(wagon.poisson_ratio)
         self.contact = WheelRailElement(mbs, ei, [w[0] for w in self.wheelsets], self.packed, track_sample, ct,
                                         irregularities=irregularities, params=par,
-                                        s_initial=[x0 + xw for xw in ws_x])
+                                        s_initial=[x0 + xw for xw in ws_x], jacobian=jacobian,
+                                        table_gauge=self.tables[0].gauge)
         self.s_drive = np.array([x0, 0.0])
 
         def susp_uf(mbs_, t, item, q, q_t):
@@ -206,10 +207,24 @@ class WagonModel:
                               self.speed_v, self.s_drive, self.susp_f, self.susp_out)
             return self.susp_f
 
-        self._susp_uf = susp_uf
         n6 = 6 * len(susp_nodes)
+        lists = [[k for k in range(self.conn.shape[0]) if int(self.conn[k, C_A]) == n or int(self.conn[k, C_B]) == n]
+                 for n in range(len(susp_nodes))]
+        self.node_ptr = np.cumsum([0] + [len(l) for l in lists]).astype(np.int64)
+        self.node_conn = np.array([k for l in lists for k in l], dtype=np.int64)
+        self.susp_J = np.zeros((n6, n6))
+
+        def susp_ufj(mbs_, t, item, q, q_t, f_ode2, f_ode2_t):
+            suspension_jacobian(np.asarray(q), np.asarray(q_t), self.q_ref_susp, self.conn, self.node_ptr,
+                                self.node_conn, self.p_prim, self.p_sb, self.p_cp, wagon.secondary_damping,
+                                self.pivot_load, self.drive, self.contact.trk, self.contact.s0, self.contact.ds,
+                                self.speed_s, self.speed_v, self.s_drive, f_ode2, f_ode2_t, self.susp_J)
+            return self.susp_J
+
+        self._susp_uf, self._susp_ufj = susp_uf, susp_ufj
+        kwargs = dict(jacobianUserFunction=susp_ufj) if jacobian else {}
         mbs.AddObject(ei.ObjectGenericODE2(nodeNumbers=susp_nodes, massMatrix=np.zeros((n6, n6)),
-                                           forceUserFunction=susp_uf))
+                                           forceUserFunction=susp_uf, **kwargs))
         mbs.Assemble()
         self.track_end = float(track_sample["s"][-1])
         self.table_range = (float(self.tables[0].y[0]), float(self.tables[0].y[-1]))
@@ -238,6 +253,7 @@ class WagonModel:
         samples up to that point are attached to the exception as ``.result``."""
         exu = self.exu
         n_steps = max(1, int(round(duration / self.step)))
+        dt_sample = sample_every * self.step
         n_rec = n_steps // sample_every + 2
         T = np.zeros(n_rec)
         S = np.zeros(n_rec)
@@ -246,7 +262,7 @@ class WagonModel:
         WY = np.zeros((n_rec, 4))
         WYAW = np.zeros((n_rec, 4))
         FD = np.zeros(n_rec)
-        state = {"k": 0, "step": 0, "error": None}
+        state = {"k": 0, "step": 0, "error": None, "t_next": dt_sample}
         lo, hi = self.table_range
         car_node = self.car[0]
         OV = exu.OutputVariableType
@@ -254,7 +270,8 @@ class WagonModel:
         def post_step(mbs, t):
             state["step"] += 1
             rec = self.contact.record
-            if state["step"] % sample_every == 0:
+            if t >= state["t_next"] - 1e-9 * self.step:   # sample by time (steps may be refined)
+                state["t_next"] += dt_sample
                 k = state["k"]
                 if k < n_rec:
                     T[k] = t

@@ -27,7 +27,8 @@ from numba import njit
 
 from wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
                                     side_bearer_force_nb)
-from wagon_model.wheel_rail import N_TRACK_FIELDS, T_HEAD, project_on_track, rotation_matrix
+from wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, local_rotation, project_on_track,
+                                    rotation_matrix)
 
 # connection table columns: node a (moves to make deflection positive), node b (reference frame),
 # kind, attachment a (3), attachment b (3), static deflection, index of parameter row
@@ -37,30 +38,86 @@ KIND_PRIMARY, KIND_SIDE_BEARER, KIND_PIVOT = 0, 1, 2
 
 
 @njit(cache=True)
-def _node_state(q, qt, qref, i, p, R, v, w):
-    o = 6 * i
-    for j in range(3):
-        p[j] = qref[o + j] + q[o + j]
-        v[j] = qt[o + j]
-    Rm = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
-    for r in range(3):
-        for c in range(3):
-            R[r, c] = Rm[r, c]
-    wl = np.array([qt[o + 3], qt[o + 4], qt[o + 5]])
-    wg = Rm @ wl
-    for j in range(3):
-        w[j] = wg[j]
+def _states(q, qt, qref, P, RR, V, W):
+    """Positions, rotation matrices, velocities and global angular velocities of all nodes."""
+    for i in range(P.shape[0]):
+        o = 6 * i
+        for j in range(3):
+            P[i, j] = qref[o + j] + q[o + j]
+            V[i, j] = qt[o + j]
+        Rm = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        RR[i] = Rm
+        W[i] = Rm @ np.array([qt[o + 3], qt[o + 4], qt[o + 5]])
 
 
 @njit(cache=True)
-def _apply(f, i, R, r_glob, F_glob):
-    """Add global force F at the global lever r (from the node) to node i (torque body-local)."""
-    o = 6 * i
-    M = np.cross(r_glob, F_glob)
-    Ml = R.T @ M
+def _generalized(R, r_glob, F_glob, out):
+    """Global force and body-local torque of force F at lever r into out[0:6]."""
+    M = R.T @ np.cross(r_glob, F_glob)
     for j in range(3):
-        f[o + j] += F_glob[j]
-        f[o + 3 + j] += Ml[j]
+        out[j] = F_glob[j]
+        out[3 + j] = M[j]
+
+
+@njit(cache=True)
+def _connection(k, conn, P, RR, V, W, p_prim, p_sb, p_cp, c_sec, pivot_load, fa, fb, outk):
+    """Generalized forces of connection k on its nodes a (fa) and b (fb), 6 each."""
+    ia = int(conn[k, C_A])
+    ib = int(conn[k, C_B])
+    kind = int(conn[k, C_KIND])
+    Ra, Rb = RR[ia], RR[ib]
+    if kind == KIND_PIVOT:
+        wr = Rb.T @ (W[ia] - W[ib])
+        mx, my, mz = centre_pivot_moment_nb(wr[0], wr[1], wr[2], pivot_load, p_cp)
+        Mg = Rb @ np.array([mx, my, mz])
+        Mla = Ra.T @ Mg
+        Mlb = Rb.T @ Mg
+        for j in range(3):
+            fa[j] = 0.0
+            fb[j] = 0.0
+            fa[3 + j] = -Mla[j]
+            fb[3 + j] = Mlb[j]
+            outk[j] = wr[j]
+            outk[3 + j] = Mg[j]
+        return
+    ra = Ra @ conn[k, C_RA:C_RA + 3]
+    rb = Rb @ conn[k, C_RB:C_RB + 3]
+    d = Rb.T @ ((P[ia] + ra) - (P[ib] + rb))          # displacement of point a in frame-b axes
+    vrel = Rb.T @ ((V[ia] + np.cross(W[ia], ra)) - (V[ib] + np.cross(W[ib], rb)))
+    if kind == KIND_PRIMARY:
+        # axlebox (a) moving up compresses the spring set
+        fx, fy, fz = primary_spring_set_force_nb(d[0], d[1], conn[k, C_D0] + d[2],
+                                                 vrel[0], vrel[1], vrel[2], p_prim)
+    else:
+        # car body (a) moving down compresses the side bearer; secondary damping [P Table 2]
+        n, fx, fy = side_bearer_force_nb(-d[2], vrel[0], vrel[1], p_sb)
+        fz = -n + c_sec * vrel[2]
+        fx += c_sec * vrel[0]
+        fy += c_sec * vrel[1]
+    Fb = np.array([fx, fy, fz])                 # force on b in b's axes; a gets -F
+    Fg = Rb @ Fb
+    _generalized(Ra, ra, -Fg, fa)
+    _generalized(Rb, rb, Fg, fb)
+    for j in range(3):
+        outk[j] = d[j]
+        outk[3 + j] = Fb[j]
+
+
+@njit(cache=True)
+def _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_guess, fd):
+    """Traction force on node idn along the track tangent (proportional speed control)."""
+    buf = np.empty(N_TRACK_FIELDS)
+    s = project_on_track(trk, s0, ds, P[idn, 0], P[idn, 1], s_guess, buf)
+    ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
+    v_t = V[idn, 0] * ch + V[idn, 1] * sh
+    v_target = np.interp(s, speed_s, speed_v)
+    F = drive[1] * drive[2] * (v_target - v_t)
+    F = max(-drive[3], min(drive[3], F))
+    for j in range(6):
+        fd[j] = 0.0
+    fd[0] = F * ch
+    fd[1] = F * sh
+    return s, F
 
 
 @njit(cache=True)
@@ -70,73 +127,98 @@ def suspension_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, 
 
     ``conn`` (n_conn, N_CONN_COLS) connection table; ``drive`` = (node index, gain [1/s], mass
     [kg], force limit [N]); ``speed_s``, ``speed_v`` the speed profile (m, m/s); ``out`` receives
-    per connection (deflection x, y, z, force x, y, z).
+    per connection (deflection x, y, z, force x, y, z); ``s_state`` = (s of the driven node,
+    drive force).
     """
+    nn = qref.size // 6
+    P = np.empty((nn, 3))
+    RR = np.empty((nn, 3, 3))
+    V = np.empty((nn, 3))
+    W = np.empty((nn, 3))
+    _states(q, qt, qref, P, RR, V, W)
     for j in range(f.size):
         f[j] = 0.0
-    pa = np.empty(3)
-    pb = np.empty(3)
-    va = np.empty(3)
-    vb = np.empty(3)
-    wa = np.empty(3)
-    wb = np.empty(3)
-    Ra = np.empty((3, 3))
-    Rb = np.empty((3, 3))
+    fa = np.empty(6)
+    fb = np.empty(6)
     for k in range(conn.shape[0]):
-        ia = int(conn[k, C_A])
-        ib = int(conn[k, C_B])
-        kind = int(conn[k, C_KIND])
-        _node_state(q, qt, qref, ia, pa, Ra, va, wa)
-        _node_state(q, qt, qref, ib, pb, Rb, vb, wb)
-        if kind == KIND_PIVOT:
-            # friction moment against the relative rotation rate, in the frame's axes
-            wr = Rb.T @ (wa - wb)
-            mx, my, mz = centre_pivot_moment_nb(wr[0], wr[1], wr[2], pivot_load, p_cp)
-            Mg = Rb @ np.array([mx, my, mz])
-            oa, ob = 6 * ia, 6 * ib
-            Mla = Ra.T @ Mg
-            Mlb = Rb.T @ Mg
-            for j in range(3):
-                f[oa + 3 + j] -= Mla[j]
-                f[ob + 3 + j] += Mlb[j]
-            for j in range(3):
-                out[k, j] = wr[j]
-                out[k, 3 + j] = Mg[j]
-            continue
-        ra = Ra @ conn[k, C_RA:C_RA + 3]
-        rb = Rb @ conn[k, C_RB:C_RB + 3]
-        d = Rb.T @ ((pa + ra) - (pb + rb))          # displacement of point a in frame-b axes
-        vrel = Rb.T @ ((va + np.cross(wa, ra)) - (vb + np.cross(wb, rb)))
-        if kind == KIND_PRIMARY:
-            # axlebox (a) moving up compresses the spring set
-            fx, fy, fz = primary_spring_set_force_nb(d[0], d[1], conn[k, C_D0] + d[2],
-                                                     vrel[0], vrel[1], vrel[2], p_prim)
-        else:
-            # car body (a) moving down compresses the side bearer
-            n, fx, fy = side_bearer_force_nb(-d[2], vrel[0], vrel[1], p_sb)
-            fz = -n - c_sec * vrel[2]
-            fx += c_sec * vrel[0]
-            fy += c_sec * vrel[1]
-        Fb = np.array([fx, fy, fz])                 # force on b in b's axes; a gets -F
-        Fg = Rb @ Fb
-        _apply(f, ia, Ra, ra, -Fg)
-        _apply(f, ib, Rb, rb, Fg)
-        for j in range(3):
-            out[k, j] = d[j]
-            out[k, 3 + j] = Fb[j]
-    # traction: proportional speed control on the driven node along the track tangent
+        _connection(k, conn, P, RR, V, W, p_prim, p_sb, p_cp, c_sec, pivot_load, fa, fb, out[k])
+        oa, ob = 6 * int(conn[k, C_A]), 6 * int(conn[k, C_B])
+        for j in range(6):
+            f[oa + j] += fa[j]
+            f[ob + j] += fb[j]
     idn = int(drive[0])
     if idn >= 0:
-        _node_state(q, qt, qref, idn, pa, Ra, va, wa)
-        buf = np.empty(N_TRACK_FIELDS)
-        s = project_on_track(trk, s0, ds, pa[0], pa[1], s_state[0], buf)
+        s, F = _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fa)
         s_state[0] = s
-        ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
-        v_t = va[0] * ch + va[1] * sh
-        v_target = np.interp(s, speed_s, speed_v)
-        F = drive[1] * drive[2] * (v_target - v_t)
-        F = max(-drive[3], min(drive[3], F))
-        o = 6 * idn
-        f[o] += F * ch
-        f[o + 1] += F * sh
         s_state[1] = F
+        for j in range(6):
+            f[6 * idn + j] += fa[j]
+
+
+@njit(cache=True)
+def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_cp, c_sec, pivot_load,
+                        drive, trk, s0, ds, speed_s, speed_v, s_state, f_ode2, f_ode2_t, J):
+    """``J = −fODE2·∂f/∂q − fODE2_t·∂f/∂q̇`` of :func:`suspension_forces` by finite differences,
+    re-evaluating only the connections of the perturbed node (CSR lists ``node_ptr``,
+    ``node_conn``); rotation columns by local rotation increments (exudyn-notes.md pitfall 3)."""
+    nn = qref.size // 6
+    P = np.empty((nn, 3))
+    RR = np.empty((nn, 3, 3))
+    V = np.empty((nn, 3))
+    W = np.empty((nn, 3))
+    _states(q, qt, qref, P, RR, V, W)
+    for a in range(J.shape[0]):
+        for b in range(J.shape[1]):
+            J[a, b] = 0.0
+    nc = conn.shape[0]
+    FA = np.empty((nc, 6))
+    FB = np.empty((nc, 6))
+    outk = np.empty(6)
+    for k in range(nc):
+        _connection(k, conn, P, RR, V, W, p_prim, p_sb, p_cp, c_sec, pivot_load, FA[k], FB[k], outk)
+    fa = np.empty(6)
+    fb = np.empty(6)
+    fd0 = np.empty(6)
+    fd1 = np.empty(6)
+    idn = int(drive[0])
+    if idn >= 0:
+        _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd0)
+    for n in range(nn):
+        p0 = P[n].copy()
+        R0 = RR[n].copy()
+        v0 = V[n].copy()
+        w0 = W[n].copy()
+        wl0 = R0.T @ w0
+        for d in range(12):
+            if d < 3:
+                eps = FD_EPS[0]
+                P[n, d] += eps
+            elif d < 6:
+                eps = FD_EPS[1]
+                RR[n] = local_rotation(R0, d - 3, eps)
+                W[n] = RR[n] @ wl0
+            elif d < 9:
+                eps = FD_EPS[2]
+                V[n, d - 6] += eps
+            else:
+                eps = FD_EPS[3]
+                wl = wl0.copy()
+                wl[d - 9] += eps
+                W[n] = R0 @ wl
+            fac = f_ode2 if d < 6 else f_ode2_t
+            col = 6 * n + (d % 6)
+            for m in range(node_ptr[n], node_ptr[n + 1]):
+                k = node_conn[m]
+                _connection(k, conn, P, RR, V, W, p_prim, p_sb, p_cp, c_sec, pivot_load, fa, fb, outk)
+                oa, ob = 6 * int(conn[k, C_A]), 6 * int(conn[k, C_B])
+                for r in range(6):
+                    J[oa + r, col] -= fac * (fa[r] - FA[k, r]) / eps
+                    J[ob + r, col] -= fac * (fb[r] - FB[k, r]) / eps
+            if n == idn:
+                _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd1)
+                for r in range(6):
+                    J[6 * n + r, col] -= fac * (fd1[r] - fd0[r]) / eps
+            P[n] = p0
+            RR[n] = R0
+            V[n] = v0
+            W[n] = w0

@@ -42,8 +42,8 @@ from contact.geometry import MAX_CONTACTS, ContactTable
 from contact.hertz import hertz_patch_array
 
 # -- packed contact-table fields -----------------------------------------------------------------
-F_VALID, F_GAP, F_LEVER, F_WHEEL_Y, F_RADIUS, F_DELTA, F_D1, F_A1, F_B1, F_RAIL_Y = range(10)
-N_TAB_FIELDS = 10
+F_VALID, F_GAP, F_LEVER, F_WHEEL_Y, F_RADIUS, F_DELTA, F_D1, F_A1, F_B1, F_RAIL_Y, F_WEIGHT = range(11)
+N_TAB_FIELDS = 11
 # -- packed track fields ----------------------------------------------------------------------
 T_X, T_Y, T_HEAD, T_CANT, T_KAPPA, T_ZL, T_ZR, T_YL, T_YR = range(9)
 N_TRACK_FIELDS = 9
@@ -73,8 +73,67 @@ class PackedTable:
     dy: float
 
 
+#: gap tolerance of contact tables for the dynamics [m]: well above the largest Hertz approach
+#: (≈ 0.15 mm at 100 kN) so that a contact point enters or leaves the table only where it cannot
+#: carry load, and the normal force stays continuous in y
+DYNAMICS_GAP_TOLERANCE = 0.5e-3
+#: prominence over which a contact point's normal force fades in/out [m]. Where a local minimum of
+#: the gap is born or annihilates with the ridge beside it (the S1002/60E1 two-point tread
+#: contact near y = 0 does this within ±0.3 mm), a point-wise contact would switch its load
+#: abruptly; fading it as its prominence (ridge height above its gap) goes to zero keeps the force
+#: continuous in y. Small against the depth difference of the two minima there (≈ 10 µm) so
+#: the deeper point keeps its full weight [A]
+PROMINENCE_FADE = 5e-6
+
+
+def dynamics_table(wheel_left, rail, *, wheel_right=None, gauge=1.435, flange_back=1.360,
+                   nominal_radius=0.46, y_max=15e-3, step=0.05e-3) -> ContactTable:
+    """The contact table the dynamics uses for one wheelset (rigid, solved roll, gap tolerance
+    :data:`DYNAMICS_GAP_TOLERANCE`)."""
+    from contact.geometry import WheelsetTrack
+    wt = WheelsetTrack(wheel_left, rail, right_wheel=wheel_right, gauge=gauge, flange_back=flange_back,
+                       nominal_radius=nominal_radius, gap_tolerance=DYNAMICS_GAP_TOLERANCE)
+    return wt.table(-y_max, y_max, step)
+
+
+def _track_slots(wheel_y: np.ndarray) -> np.ndarray:
+    """Slot permutation per y node so that each slot follows one physical contact point.
+
+    ``wheel_y`` (n_y, MAX_CONTACTS) with NaN for unused slots. A point continues the slot whose
+    previous position is nearest (within 2 mm); new points take a free slot. Returns indices
+    (n_y, MAX_CONTACTS) into the original slots (-1 = empty)."""
+    n, m = wheel_y.shape
+    perm = -np.ones((n, m), dtype=int)
+    prev = np.full(m, np.nan)
+    for k in range(n):
+        pts = [j for j in range(m) if np.isfinite(wheel_y[k, j])]
+        free = list(range(m))
+        cur = np.full(m, np.nan)
+        # greedy nearest matching
+        pairs = sorted(((abs(wheel_y[k, j] - prev[s]), j, s) for j in pts for s in range(m)
+                        if np.isfinite(prev[s]) and abs(wheel_y[k, j] - prev[s]) < 2e-3))
+        used_j = set()
+        for _, j, s in pairs:
+            if j in used_j or s not in free:
+                continue
+            perm[k, s] = j
+            cur[s] = wheel_y[k, j]
+            used_j.add(j)
+            free.remove(s)
+        for j in pts:
+            if j not in used_j:
+                s = free.pop(0)
+                perm[k, s] = j
+                cur[s] = wheel_y[k, j]
+        prev = cur
+    return perm
+
+
 def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: float = 0.28) -> PackedTable:
-    """Pack a :class:`ContactTable` with per-point Hertz constants (approach and semi-axes at 1 N)."""
+    """Pack a :class:`ContactTable` with per-point Hertz constants (approach and semi-axes at 1 N).
+
+    Slots are re-ordered so that each follows one physical contact point along y (tread, flange
+    root, flange), which keeps the interpolation between table nodes meaningful."""
     n = table.y.size
     f = np.zeros((n, 2, MAX_CONTACTS, N_TAB_FIELDS))
     valid = np.isfinite(table.wheel_y)
@@ -91,12 +150,26 @@ def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: floa
     f[..., F_A1] = a1
     f[..., F_B1] = b1
     f[..., F_RAIL_Y] = np.where(valid, table.rail_y, 0.0)
+    x = np.clip(np.where(valid, table.prominence, 0.0) / PROMINENCE_FADE, 0.0, 1.0)
+    f[..., F_WEIGHT] = x * x * (3.0 - 2.0 * x)
+    out = np.zeros_like(f)
+    for side in range(2):
+        perm = _track_slots(table.wheel_y[:, side, :])
+        for s in range(MAX_CONTACTS):
+            j = perm[:, s]
+            has = j >= 0
+            out[has, side, s] = f[np.nonzero(has)[0], side, j[has]]
     rigid = np.stack([table.z, table.roll], axis=1)
-    return PackedTable(np.ascontiguousarray(f), np.ascontiguousarray(rigid), float(table.y[0]), float(table.step))
+    return PackedTable(np.ascontiguousarray(out), np.ascontiguousarray(rigid), float(table.y[0]), float(table.step))
 
 
-def pack_track(sample: dict, irregularities=None) -> tuple[np.ndarray, float, float]:
-    """Track arrays for the kernel from :meth:`wagon_model.track.Track.sample` (uniform s)."""
+def pack_track(sample: dict, irregularities=None, table_gauge: float | None = None) -> tuple[np.ndarray, float, float]:
+    """Track arrays for the kernel from :meth:`wagon_model.track.Track.sample` (uniform s).
+
+    The contact tables are built for one gauge (``table_gauge``); a wider gauge along the track
+    (curve widening, paper Eq. 1) moves each rail outwards by half the difference, handled like
+    a lateral rail irregularity of each wheel's own contact (an approximation for widening of a
+    few mm)."""
     s = np.asarray(sample["s"], dtype=float)
     if s.size < 2 or np.any(np.diff(s) <= 0):
         raise ContactError("track sample must have increasing s")
@@ -113,6 +186,10 @@ def pack_track(sample: dict, irregularities=None) -> tuple[np.ndarray, float, fl
         r = irregularities.rails(s)
         trk[:, T_ZL], trk[:, T_ZR] = r.z_left, r.z_right
         trk[:, T_YL], trk[:, T_YR] = r.y_left, r.y_right
+    if table_gauge is not None and "gauge" in sample:
+        widening = np.asarray(sample["gauge"], dtype=float) - table_gauge
+        trk[:, T_YL] += 0.5 * widening
+        trk[:, T_YR] -= 0.5 * widening
     return np.ascontiguousarray(trk), float(s[0]), ds
 
 
@@ -208,10 +285,15 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
         if v0 and v1:
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j] * (1 - t) + fields[k + 1, side, q, j] * t
-        else:
-            kk = k if t < 0.5 else k + 1
+        elif v0 or v1:
+            # the point exists at one node only: its geometry from that node, its weight ramped
+            # to zero across the interval (it enters/leaves the table)
+            kk = k if v0 else k + 1
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[kk, side, q, j]
+            vals[q, F_WEIGHT] *= (1 - t) if v0 else t
+        else:
+            vals[q, F_VALID] = 0.0
     return inside
 
 
@@ -286,7 +368,7 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
             vp = v + np.cross(w, rr)
             pen_dot = -(vp[0] * nc[0] + vp[1] * nc[1] + vp[2] * nc[2])
             n_el = (pen / vals[q, F_D1]) ** 1.5
-            N = n_el + cdamp * pen_dot
+            N = vals[q, F_WEIGHT] * (n_el + cdamp * pen_dot)
             if N <= 0.0:
                 continue
             scale = n_el ** (1.0 / 3.0)
@@ -348,3 +430,67 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
         status[i] = st
         for j in range(6):
             f[o + j] = fo[j]
+
+
+@njit(cache=True)
+def local_rotation(R, j, eps):
+    """R·exp(eps·ẽ_j): the rotation R followed by a small rotation about its local axis j."""
+    c, s = math.cos(eps), math.sin(eps)
+    E = np.eye(3)
+    a, b = (j + 1) % 3, (j + 2) % 3
+    E[a, a], E[a, b], E[b, a], E[b, b] = c, -s, s, c
+    return R @ E
+
+
+#: finite-difference steps: position [m], rotation [rad], velocity [m/s], angular velocity [rad/s]
+FD_EPS = (1e-8, 1e-8, 1e-6, 1e-6)
+
+
+@njit(cache=True)
+def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct,
+                           f_ode2, f_ode2_t, J):
+    """Exudyn's ``jacobianUserFunction`` of :func:`all_wheelsets` by finite differences:
+    ``J = −fODE2·∂f/∂q − fODE2_t·∂f/∂q̇``, 6×6 blocks per wheelset (the forces of a wheelset depend
+    on its own node only). Rotation columns are derivatives with respect to *local* rotation
+    increments, as Exudyn's Lie-group nodes expect (exudyn-notes.md pitfall 3)."""
+    n_ws = s_state.size
+    for a in range(J.shape[0]):
+        for b in range(J.shape[1]):
+            J[a, b] = 0.0
+    p = np.empty(3)
+    v = np.empty(3)
+    wl = np.empty(3)
+    f0 = np.empty(6)
+    f1 = np.empty(6)
+    rec = np.empty((2, MAX_CONTACTS, N_REC))
+    for i in range(n_ws):
+        o = 6 * i
+        for j in range(3):
+            p[j] = qref[o + j] + q[o + j]
+            v[j] = qt[o + j]
+            wl[j] = qt[o + 3 + j]
+        R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        sg = s_state[i]
+        wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec)
+        for d in range(12):
+            pp = p.copy()
+            vv = v.copy()
+            ww = wl.copy()
+            RR = R
+            if d < 3:
+                eps = FD_EPS[0]
+                pp[d] += eps
+            elif d < 6:
+                eps = FD_EPS[1]
+                RR = local_rotation(R, d - 3, eps)
+            elif d < 9:
+                eps = FD_EPS[2]
+                vv[d - 6] += eps
+            else:
+                eps = FD_EPS[3]
+                ww[d - 9] += eps
+            wheelset_forces(pp, RR, vv, ww, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f1, rec)
+            fac = f_ode2 if d < 6 else f_ode2_t
+            col = o + (d % 6)
+            for r in range(6):
+                J[o + r, col] -= fac * (f1[r] - f0[r]) / eps
