@@ -100,9 +100,9 @@ def test_longitudinal_stiffness_pendulum_plus_shear():
     dz = 30 * MM
     kx = longitudinal_stiffness(dz, p)
     c = p.longitudinal_clearance
-    x = np.linspace(c + 1 * MM, c + 3 * MM, 20)
+    x = np.linspace(c + 0.3 * MM, c + 3 * MM, 20)
     assert np.polyfit(x, longitudinal_force(x, dz, p), 1)[0] == pytest.approx(kx + p.k_long_bump, rel=1e-9)
-    x = np.linspace(0.0, c - 1 * MM, 20)
+    x = np.linspace(0.0, c - 0.3 * MM, 20)
     assert np.polyfit(x, longitudinal_force(x, dz, p), 1)[0] == pytest.approx(kx, rel=1e-9)
     x = np.linspace(-12 * MM, 12 * MM, 241)
     np.testing.assert_allclose(longitudinal_force(-x, dz, p), -longitudinal_force(x, dz, p), atol=1e-9)

@@ -24,8 +24,9 @@ from wagon_model.parameters import LoadState, SgnssWagon
 from wagon_model.suspension import static_deflection
 from wagon_model.suspension_element import (C_A, C_B, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER,
                                             N_CONN_COLS, suspension_forces, suspension_jacobian)
-from wagon_model.wheel_rail import (N_REC, R_FLAT, R_FVERT, R_N, R_S, R_VALID, R_YAW, R_YREL,
-                                    PackedTable, pack_table, parameters)
+from wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
+                                    R_SPIN, R_VALID, R_WHEEL_Y, R_XI, R_YAW, R_YREL, pack_table,
+                                    parameters)
 
 WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
 
@@ -59,6 +60,29 @@ class RunResult:
     wall_time: float = 0.0
     status: str = "complete"
     message: str = ""
+    mu: float = 0.35
+
+    def angle_of_attack(self, curvature_sign: float) -> np.ndarray:
+        """Angle of attack per wheelset (n, 4) [rad]: positive when the wheelset points towards
+        the outer rail of a curve with curvature of sign ``curvature_sign`` (> 0 left-hand)."""
+        return -np.sign(curvature_sign) * self.wheelset_yaw
+
+    def contact_samples(self) -> dict:
+        """The hand-over to the wear model (docs/architecture.md "Contact samples"): per sample,
+        wheel (8) and patch (3) arrays in SI — normal_force, creepage_x/y, spin, a, b, wheel_y,
+        rail_y, contact_angle, mu, valid — and per sample speed, dt, time, s."""
+        r = self.record
+        valid = r[..., R_VALID] > 0.5
+        dt = np.diff(self.time, prepend=self.time[0] - (self.time[1] - self.time[0] if self.time.size > 1 else 0.0))
+
+        def field(j):
+            return np.where(valid, r[..., j], np.nan)
+
+        return {"normal_force": field(R_N), "creepage_x": field(R_XI), "creepage_y": field(R_ETA),
+                "spin": field(R_SPIN), "a": field(R_A), "b": field(R_B), "wheel_y": field(R_WHEEL_Y),
+                "rail_y": field(R_RAIL_Y), "contact_angle": field(R_DELTA),
+                "mu": np.where(valid, self.mu, np.nan), "valid": valid, "speed": self.speed.copy(),
+                "dt": dt, "time": self.time.copy(), "s": self.s.copy()}
 
     @property
     def Q(self) -> np.ndarray:
@@ -137,8 +161,9 @@ class WagonModel:
 
         x0 = float(s_start)
         v = (V0, 0.0, 0.0)
-        self.car = body(wagon.car_body, (x0, 0.0, zc), v)
-        self.frames = [body(wagon.bogie_frame, (x0 + b, 0.0, layout.frame_cg_height), v) for b in bx]
+        # y0: the whole vehicle starts laterally offset by y0 (suspension unstressed)
+        self.car = body(wagon.car_body, (x0, y0, zc), v)
+        self.frames = [body(wagon.bogie_frame, (x0 + b, y0, layout.frame_cg_height), v) for b in bx]
         self.wheelsets, self.axleboxes = [], []
         ws_x = [bx[0] + a_plus, bx[0] - a_plus, bx[1] + a_plus, bx[1] - a_plus]
         for xw in ws_x:
@@ -172,7 +197,7 @@ class WagonModel:
                 anode = self.axleboxes[2 * i + j][0]
                 for sx in (layout.spring_set_half_offset, -layout.spring_set_half_offset):
                     ra = [sx, 0.0, 0.0]
-                    rb = [xw - fx + sx, y0 + side * layout.axlebox_half_spacing, zw - layout.frame_cg_height]
+                    rb = [xw - fx + sx, side * layout.axlebox_half_spacing, zw - layout.frame_cg_height]
                     conn.append([idx[anode], idx[fnode], KIND_PRIMARY, *ra, *rb, d0])
         for b, (nd_f, _) in zip(bx, self.frames):
             for side in (1.0, -1.0):
@@ -238,7 +263,7 @@ class WagonModel:
         ss.timeIntegration.numberOfSteps = max(1, int(round((end_time - start_time) / self.step)))
         ss.timeIntegration.generalizedAlpha.spectralRadius = 0.7
         ss.timeIntegration.newton.useModifiedNewton = True
-        ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
+        ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = False  # Jacobian refreshed when Newton slows
         ss.timeIntegration.newton.relativeTolerance = 1e-5
         ss.timeIntegration.newton.absoluteTolerance = 1e-3
         ss.timeIntegration.newton.numericalDifferentiation.jacobianConnectorDerivative = False
@@ -320,7 +345,8 @@ class WagonModel:
             state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
         wall = _time.perf_counter() - t0
         k = state["k"]
-        res = RunResult(T[:k], S[:k], V[:k], REC[:k], WY[:k], WYAW[:k], FD[:k], wall)
+        res = RunResult(T[:k], S[:k], V[:k], REC[:k], WY[:k], WYAW[:k], FD[:k], wall,
+                        mu=float(self.contact.par[0]))
         err = state["error"]
         if err is None and not ok:
             err = SimulationError("solver did not finish (Newton failure)", "solver")

@@ -175,7 +175,9 @@ class PrimarySuspension:
     lenoir_load_share : share of the spring-set vertical force carried by the link [-]
         — [A: 0.5 — one link per axlebox loaded like one of its two spring sets, spread over both].
     friction_velocity_width : regularisation velocity of the 2-D Coulomb law [m/s] — [A: 2 mm/s].
-    longitudinal_clearance : free longitudinal travel to the axlebox-guide stop [m] — [A: 5 mm].
+    longitudinal_clearance : free longitudinal travel to the axlebox-guide stop [m] — [A: 1 mm;
+        with 5 mm the wheelsets steer almost radially (leading-axle angle of attack 0.5 mrad in
+        R = 300 m), unlike the stiff-yaw Y25; with 1 mm the guides engage in curves: 2.8 mrad].
     k_long_bump : longitudinal bump-stop stiffness [N/m] — [A: 10 MN/m].
     longitudinal_shear_factor : spring shear stiffness longitudinal / lateral [-] — [A: 1.0,
         coil springs are axisymmetric].
@@ -198,7 +200,7 @@ class PrimarySuspension:
     lenoir_link_length: float = 0.12
     lenoir_load_share: float = 0.5
     friction_velocity_width: float = 2.0e-3
-    longitudinal_clearance: float = 5.0e-3
+    longitudinal_clearance: float = 1.0e-3
     k_long_bump: float = 10e6
     longitudinal_shear_factor: float = 1.0
 

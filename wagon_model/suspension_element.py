@@ -27,6 +27,7 @@ from numba import njit
 
 from wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
                                     side_bearer_force_nb)
+from wagon_model.vec3 import cross, mtv, mv
 from wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, local_rotation, project_on_track,
                                     rotation_matrix)
 
@@ -47,16 +48,16 @@ def _states(q, qt, qref, P, RR, V, W):
             V[i, j] = qt[o + j]
         Rm = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
         RR[i] = Rm
-        W[i] = Rm @ np.array([qt[o + 3], qt[o + 4], qt[o + 5]])
+        W[i, 0], W[i, 1], W[i, 2] = mv(Rm, qt[o + 3], qt[o + 4], qt[o + 5])
 
 
 @njit(cache=True)
-def _generalized(R, r_glob, F_glob, out):
-    """Global force and body-local torque of force F at lever r into out[0:6]."""
-    M = R.T @ np.cross(r_glob, F_glob)
-    for j in range(3):
-        out[j] = F_glob[j]
-        out[3 + j] = M[j]
+def _generalized(R, r0, r1, r2, F0, F1, F2, out):
+    """Global force F and body-local torque of F at lever r (global) into out[0:6]."""
+    m0, m1, m2 = cross(r0, r1, r2, F0, F1, F2)
+    l0, l1, l2 = mtv(R, m0, m1, m2)
+    out[0], out[1], out[2] = F0, F1, F2
+    out[3], out[4], out[5] = l0, l1, l2
 
 
 @njit(cache=True)
@@ -67,40 +68,42 @@ def _connection(k, conn, P, RR, V, W, p_prim, p_sb, p_cp, c_sec, pivot_load, fa,
     kind = int(conn[k, C_KIND])
     Ra, Rb = RR[ia], RR[ib]
     if kind == KIND_PIVOT:
-        wr = Rb.T @ (W[ia] - W[ib])
-        mx, my, mz = centre_pivot_moment_nb(wr[0], wr[1], wr[2], pivot_load, p_cp)
-        Mg = Rb @ np.array([mx, my, mz])
-        Mla = Ra.T @ Mg
-        Mlb = Rb.T @ Mg
-        for j in range(3):
-            fa[j] = 0.0
-            fb[j] = 0.0
-            fa[3 + j] = -Mla[j]
-            fb[3 + j] = Mlb[j]
-            outk[j] = wr[j]
-            outk[3 + j] = Mg[j]
+        wr0, wr1, wr2 = mtv(Rb, W[ia, 0] - W[ib, 0], W[ia, 1] - W[ib, 1], W[ia, 2] - W[ib, 2])
+        mx, my, mz = centre_pivot_moment_nb(wr0, wr1, wr2, pivot_load, p_cp)
+        g0, g1, g2 = mv(Rb, mx, my, mz)
+        a0, a1, a2 = mtv(Ra, g0, g1, g2)
+        b0, b1, b2 = mtv(Rb, g0, g1, g2)
+        fa[0] = fa[1] = fa[2] = 0.0
+        fb[0] = fb[1] = fb[2] = 0.0
+        fa[3], fa[4], fa[5] = -a0, -a1, -a2
+        fb[3], fb[4], fb[5] = b0, b1, b2
+        outk[0], outk[1], outk[2] = wr0, wr1, wr2
+        outk[3], outk[4], outk[5] = g0, g1, g2
         return
-    ra = Ra @ conn[k, C_RA:C_RA + 3]
-    rb = Rb @ conn[k, C_RB:C_RB + 3]
-    d = Rb.T @ ((P[ia] + ra) - (P[ib] + rb))          # displacement of point a in frame-b axes
-    vrel = Rb.T @ ((V[ia] + np.cross(W[ia], ra)) - (V[ib] + np.cross(W[ib], rb)))
+    ra0, ra1, ra2 = mv(Ra, conn[k, C_RA], conn[k, C_RA + 1], conn[k, C_RA + 2])
+    rb0, rb1, rb2 = mv(Rb, conn[k, C_RB], conn[k, C_RB + 1], conn[k, C_RB + 2])
+    # displacement and velocity of point a relative to point b, in frame-b axes
+    d0, d1, d2 = mtv(Rb, P[ia, 0] + ra0 - P[ib, 0] - rb0, P[ia, 1] + ra1 - P[ib, 1] - rb1,
+                     P[ia, 2] + ra2 - P[ib, 2] - rb2)
+    ca0, ca1, ca2 = cross(W[ia, 0], W[ia, 1], W[ia, 2], ra0, ra1, ra2)
+    cb0, cb1, cb2 = cross(W[ib, 0], W[ib, 1], W[ib, 2], rb0, rb1, rb2)
+    v0, v1, v2 = mtv(Rb, V[ia, 0] + ca0 - V[ib, 0] - cb0, V[ia, 1] + ca1 - V[ib, 1] - cb1,
+                     V[ia, 2] + ca2 - V[ib, 2] - cb2)
     if kind == KIND_PRIMARY:
         # axlebox (a) moving up compresses the spring set
-        fx, fy, fz = primary_spring_set_force_nb(d[0], d[1], conn[k, C_D0] + d[2],
-                                                 vrel[0], vrel[1], vrel[2], p_prim)
+        fx, fy, fz = primary_spring_set_force_nb(d0, d1, conn[k, C_D0] + d2, v0, v1, v2, p_prim)
     else:
         # car body (a) moving down compresses the side bearer; secondary damping [P Table 2]
-        n, fx, fy = side_bearer_force_nb(-d[2], vrel[0], vrel[1], p_sb)
-        fz = -n + c_sec * vrel[2]
-        fx += c_sec * vrel[0]
-        fy += c_sec * vrel[1]
-    Fb = np.array([fx, fy, fz])                 # force on b in b's axes; a gets -F
-    Fg = Rb @ Fb
-    _generalized(Ra, ra, -Fg, fa)
-    _generalized(Rb, rb, Fg, fb)
-    for j in range(3):
-        outk[j] = d[j]
-        outk[3 + j] = Fb[j]
+        n, fx, fy = side_bearer_force_nb(-d2, v0, v1, p_sb)
+        fz = -n + c_sec * v2
+        fx += c_sec * v0
+        fy += c_sec * v1
+    # force on b in b's axes is (fx, fy, fz); a gets the opposite
+    g0, g1, g2 = mv(Rb, fx, fy, fz)
+    _generalized(Ra, ra0, ra1, ra2, -g0, -g1, -g2, fa)
+    _generalized(Rb, rb0, rb1, rb2, g0, g1, g2, fb)
+    outk[0], outk[1], outk[2] = d0, d1, d2
+    outk[3], outk[4], outk[5] = fx, fy, fz
 
 
 @njit(cache=True)
@@ -183,12 +186,16 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
     idn = int(drive[0])
     if idn >= 0:
         _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd0)
+    p0 = np.empty(3)
+    v0 = np.empty(3)
+    w0 = np.empty(3)
+    R0 = np.empty((3, 3))
     for n in range(nn):
-        p0 = P[n].copy()
-        R0 = RR[n].copy()
-        v0 = V[n].copy()
-        w0 = W[n].copy()
-        wl0 = R0.T @ w0
+        p0[:] = P[n]
+        R0[:, :] = RR[n]
+        v0[:] = V[n]
+        w0[:] = W[n]
+        wl0 = mtv(R0, w0[0], w0[1], w0[2])
         for d in range(12):
             if d < 3:
                 eps = FD_EPS[0]
@@ -196,15 +203,16 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
             elif d < 6:
                 eps = FD_EPS[1]
                 RR[n] = local_rotation(R0, d - 3, eps)
-                W[n] = RR[n] @ wl0
+                W[n, 0], W[n, 1], W[n, 2] = mv(RR[n], wl0[0], wl0[1], wl0[2])
             elif d < 9:
                 eps = FD_EPS[2]
                 V[n, d - 6] += eps
             else:
                 eps = FD_EPS[3]
-                wl = wl0.copy()
-                wl[d - 9] += eps
-                W[n] = R0 @ wl
+                e0 = eps if d == 9 else 0.0
+                e1 = eps if d == 10 else 0.0
+                e2 = eps if d == 11 else 0.0
+                W[n, 0], W[n, 1], W[n, 2] = mv(R0, wl0[0] + e0, wl0[1] + e1, wl0[2] + e2)
             fac = f_ode2 if d < 6 else f_ode2_t
             col = 6 * n + (d % 6)
             for m in range(node_ptr[n], node_ptr[n + 1]):

@@ -40,6 +40,7 @@ from contact.creep_law import creep_forces_nb, creep_table
 from contact.errors import ContactError
 from contact.geometry import MAX_CONTACTS, ContactTable
 from contact.hertz import hertz_patch_array
+from wagon_model.vec3 import cross, dot, mtv, mv
 
 # -- packed contact-table fields -----------------------------------------------------------------
 F_VALID, F_GAP, F_LEVER, F_WHEEL_Y, F_RADIUS, F_DELTA, F_D1, F_A1, F_B1, F_RAIL_Y, F_WEIGHT = range(11)
@@ -298,46 +299,45 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
 
 
 @njit(cache=True)
-def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_out, rec):
+def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_out, rec,
+                    buf, vals, zr):
     """Contact forces of one wheelset (both wheels), see the module docstring.
 
     ``p`` (3,) position, ``R`` (3, 3) rotation matrix, ``v`` (3,) velocity, ``w_loc`` (3,) local
     angular velocity. Writes the global force (3,) and the body-local torque (3,) into
     ``f_out[0:6]`` and per wheel and slot the record ``rec[2, MAX_CONTACTS, N_REC]``. The table
-    is the wheelset's own (its left and right wheel profiles may differ, e.g. worn). Returns the
-    arc length ``s`` and a status (0 ok, 1 outside the table range).
+    is the wheelset's own (its left and right wheel profiles may differ, e.g. worn). ``buf``,
+    ``vals``, ``zr`` are scratch arrays (N_TRACK_FIELDS,), (MAX_CONTACTS, N_TAB_FIELDS), (2,).
+    Returns the arc length ``s`` and a status (0 ok, 1 outside the table range).
     """
-    buf = np.empty(N_TRACK_FIELDS)
     s = project_on_track(trk, s0, ds, p[0], p[1], s_guess, buf)
     ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
     # cant > 0: right rail higher, i.e. a right-handed roll of -cant about the tangent
     th = -buf[T_CANT]
     ct_, st_ = math.cos(th), math.sin(th)
-    t = np.array([ch, sh, 0.0])
-    n0 = np.array([-sh, ch, 0.0])
-    nl = np.array([ct_ * n0[0], ct_ * n0[1], st_])            # lateral (left), canted
-    up = np.array([-st_ * n0[0], -st_ * n0[1], ct_])          # up, canted
-    d = np.array([p[0] - buf[T_X], p[1] - buf[T_Y], p[2]])
-    y_rel = d[0] * nl[0] + d[1] * nl[1] + d[2] * nl[2]
-    z_rel = d[0] * up[0] + d[1] * up[1] + d[2] * up[2]
-    ax = np.array([R[0, 1], R[1, 1], R[2, 1]])                # axle direction (local y)
-    a_t = ax[0] * t[0] + ax[1] * t[1]
-    a_n = ax[0] * nl[0] + ax[1] * nl[1] + ax[2] * nl[2]
-    a_u = ax[0] * up[0] + ax[1] * up[1] + ax[2] * up[2]
+    t0, t1, t2 = ch, sh, 0.0
+    nl0, nl1, nl2 = -ct_ * sh, ct_ * ch, st_             # lateral (left), canted
+    up0, up1, up2 = st_ * sh, -st_ * ch, ct_             # up, canted
+    d0, d1, d2 = p[0] - buf[T_X], p[1] - buf[T_Y], p[2]
+    y_rel = dot(d0, d1, d2, nl0, nl1, nl2)
+    z_rel = dot(d0, d1, d2, up0, up1, up2)
+    ax0, ax1, ax2 = R[0, 1], R[1, 1], R[2, 1]           # axle direction (local y)
+    a_t = dot(ax0, ax1, ax2, t0, t1, t2)
+    a_n = dot(ax0, ax1, ax2, nl0, nl1, nl2)
+    a_u = dot(ax0, ax1, ax2, up0, up1, up2)
     roll = math.asin(max(-1.0, min(1.0, a_u)))
     yaw = math.atan2(-a_t, a_n)
+    tan_yaw = math.tan(yaw)
     # wheel "up" perpendicular to the axle (no spin)
-    uw = up - a_u * ax
-    nrm = math.sqrt(uw[0] ** 2 + uw[1] ** 2 + uw[2] ** 2)
-    uw /= nrm
-    w = R @ w_loc
-    V = v[0] * t[0] + v[1] * t[1] + v[2] * t[2]
+    uw0, uw1, uw2 = up0 - a_u * ax0, up1 - a_u * ax1, up2 - a_u * ax2
+    nrm = math.sqrt(uw0 * uw0 + uw1 * uw1 + uw2 * uw2)
+    uw0, uw1, uw2 = uw0 / nrm, uw1 / nrm, uw2 / nrm
+    w0, w1, w2 = mv(R, w_loc[0], w_loc[1], w_loc[2])
+    V = dot(v[0], v[1], v[2], t0, t1, t2)
     Vn = max(abs(V), par[P_VMIN])
     mu, G, nu, cdamp, b0 = par[P_MU], par[P_G], par[P_NU], par[P_DAMP], par[P_B0]
-    F = np.zeros(3)
-    M = np.zeros(3)
-    vals = np.empty((MAX_CONTACTS, N_TAB_FIELDS))
-    zr = np.empty(2)
+    F0 = F1 = F2 = 0.0
+    M0 = M1 = M2 = 0.0
     status = 0
     for side in range(2):
         sgn = 1.0 if side == 0 else -1.0
@@ -350,7 +350,7 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
         for q in range(MAX_CONTACTS):
             for j in range(N_REC):
                 rec[side, q, j] = 0.0
-            if vals[q, F_VALID] < 0.5:
+            if vals[q, F_VALID] < 0.5 or vals[q, F_WEIGHT] <= 0.0:
                 continue
             lever = vals[q, F_LEVER]
             delta_t = vals[q, F_DELTA] + sgn * zr[1]
@@ -359,14 +359,18 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
             pen = (-dz - vals[q, F_GAP] + z_irr) * cd
             if pen <= 0.0:
                 continue
-            nc = cd * up - sgn * sd * nl                     # contact normal into the wheel
-            lc = cd * nl + sgn * sd * up                     # lateral in the contact plane
+            # contact frame: normal into the wheel, lateral in the contact plane
+            nc0, nc1, nc2 = cd * up0 - sgn * sd * nl0, cd * up1 - sgn * sd * nl1, cd * up2 - sgn * sd * nl2
+            lc0, lc1, lc2 = cd * nl0 + sgn * sd * up0, cd * nl1 + sgn * sd * up1, cd * nl2 + sgn * sd * up2
             r_c = vals[q, F_RADIUS]
-            x_sh = -sgn * r_c * math.tan(delta_t) * math.tan(yaw)
+            x_sh = -sgn * r_c * math.tan(delta_t) * tan_yaw
             Yw = sgn * (b0 + vals[q, F_WHEEL_Y])
-            rr = Yw * ax - r_c * uw + x_sh * t
-            vp = v + np.cross(w, rr)
-            pen_dot = -(vp[0] * nc[0] + vp[1] * nc[1] + vp[2] * nc[2])
+            rr0 = Yw * ax0 - r_c * uw0 + x_sh * t0
+            rr1 = Yw * ax1 - r_c * uw1 + x_sh * t1
+            rr2 = Yw * ax2 - r_c * uw2 + x_sh * t2
+            c0, c1, c2 = cross(w0, w1, w2, rr0, rr1, rr2)
+            vp0, vp1, vp2 = v[0] + c0, v[1] + c1, v[2] + c2
+            pen_dot = -dot(vp0, vp1, vp2, nc0, nc1, nc2)
             n_el = (pen / vals[q, F_D1]) ** 1.5
             N = vals[q, F_WEIGHT] * (n_el + cdamp * pen_dot)
             if N <= 0.0:
@@ -374,13 +378,20 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
             scale = n_el ** (1.0 / 3.0)
             a = max(vals[q, F_A1] * scale, 1e-6)
             b = max(vals[q, F_B1] * scale, 1e-6)
-            xi = (vp[0] * t[0] + vp[1] * t[1] + vp[2] * t[2]) / Vn
-            eta = (vp[0] * lc[0] + vp[1] * lc[1] + vp[2] * lc[2]) / Vn
-            phi = (w[0] * nc[0] + w[1] * nc[1] + w[2] * nc[2]) / Vn
+            xi = dot(vp0, vp1, vp2, t0, t1, t2) / Vn
+            eta = dot(vp0, vp1, vp2, lc0, lc1, lc2) / Vn
+            phi = dot(w0, w1, w2, nc0, nc1, nc2) / Vn
             fx, fy, mz = creep_forces_nb(ct, a, b, N, xi, eta, phi, mu, G, nu)
-            Fc = fx * t + fy * lc + N * nc
-            F += Fc
-            M += np.cross(rr, Fc) + mz * nc
+            Fc0 = fx * t0 + fy * lc0 + N * nc0
+            Fc1 = fx * t1 + fy * lc1 + N * nc1
+            Fc2 = fx * t2 + fy * lc2 + N * nc2
+            F0 += Fc0
+            F1 += Fc1
+            F2 += Fc2
+            m0, m1, m2 = cross(rr0, rr1, rr2, Fc0, Fc1, Fc2)
+            M0 += m0 + mz * nc0
+            M1 += m1 + mz * nc1
+            M2 += m2 + mz * nc2
             rec[side, q, R_VALID] = 1.0
             rec[side, q, R_N] = N
             rec[side, q, R_XI] = xi
@@ -398,12 +409,11 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
             rec[side, q, R_S] = s
             rec[side, q, R_YREL] = y_rel
             rec[side, q, R_YAW] = yaw
-            rec[side, q, R_FLAT] = Fc[0] * nl[0] + Fc[1] * nl[1] + Fc[2] * nl[2]
-            rec[side, q, R_FVERT] = Fc[0] * up[0] + Fc[1] * up[1] + Fc[2] * up[2]
-    Ml = R.T @ M
-    for j in range(3):
-        f_out[j] = F[j]
-        f_out[3 + j] = Ml[j]
+            rec[side, q, R_FLAT] = dot(Fc0, Fc1, Fc2, nl0, nl1, nl2)
+            rec[side, q, R_FVERT] = dot(Fc0, Fc1, Fc2, up0, up1, up2)
+    Ml0, Ml1, Ml2 = mtv(R, M0, M1, M2)
+    f_out[0], f_out[1], f_out[2] = F0, F1, F2
+    f_out[3], f_out[4], f_out[5] = Ml0, Ml1, Ml2
     return s, status
 
 
@@ -417,6 +427,9 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
     v = np.empty(3)
     wl = np.empty(3)
     fo = np.empty(6)
+    buf = np.empty(N_TRACK_FIELDS)
+    vals = np.empty((MAX_CONTACTS, N_TAB_FIELDS))
+    zr = np.empty(2)
     for i in range(n_ws):
         o = 6 * i
         for j in range(3):
@@ -425,7 +438,7 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
             wl[j] = qt[o + 3 + j]
         R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
         s, st = wheelset_forces(p, R, v, wl, s_state[i], trk, s0, ds, fields[i], rigid[i], ty0, tdy,
-                                par, ct, fo, rec[i])
+                                par, ct, fo, rec[i], buf, vals, zr)
         s_state[i] = s
         status[i] = st
         for j in range(6):
@@ -463,6 +476,12 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
     f0 = np.empty(6)
     f1 = np.empty(6)
     rec = np.empty((2, MAX_CONTACTS, N_REC))
+    buf = np.empty(N_TRACK_FIELDS)
+    vals = np.empty((MAX_CONTACTS, N_TAB_FIELDS))
+    zr = np.empty(2)
+    pp = np.empty(3)
+    vv = np.empty(3)
+    ww = np.empty(3)
     for i in range(n_ws):
         o = 6 * i
         for j in range(3):
@@ -471,11 +490,12 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
             wl[j] = qt[o + 3 + j]
         R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
         sg = s_state[i]
-        wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec)
+        wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec,
+                        buf, vals, zr)
         for d in range(12):
-            pp = p.copy()
-            vv = v.copy()
-            ww = wl.copy()
+            pp[:] = p
+            vv[:] = v
+            ww[:] = wl
             RR = R
             if d < 3:
                 eps = FD_EPS[0]
@@ -489,7 +509,8 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
             else:
                 eps = FD_EPS[3]
                 ww[d - 9] += eps
-            wheelset_forces(pp, RR, vv, ww, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f1, rec)
+            wheelset_forces(pp, RR, vv, ww, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f1, rec,
+                            buf, vals, zr)
             fac = f_ode2 if d < 6 else f_ode2_t
             col = o + (d % 6)
             for r in range(6):

@@ -1,0 +1,126 @@
+"""The Exudyn wagon model: static equilibrium, kinematic wavelength, steady curving, derailment.
+
+Short simulations of the full model (15 bodies, Y25 force laws, 8 wheel–rail contacts); the
+issue-5 checks with the tolerances stated there.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from contact.conicity import equivalent_conicity
+from contact.profiles import rail_60e1, s1002
+from wagon_model.errors import DerailmentError
+from wagon_model.model import WagonModel
+from wagon_model.parameters import PrimarySuspension, SgnssWagon
+from wagon_model.track import Track, arc, clothoid, straight
+from wagon_model.wheel_rail import R_N, R_WHEEL_Y, dynamics_table
+
+MM = 1e-3
+
+
+@pytest.fixture(scope="module")
+def table():
+    return dynamics_table(s1002(), rail_60e1("1/40"))
+
+
+@pytest.fixture(scope="module")
+def straight_track():
+    return Track([straight(300.0)]).sample(0.25)
+
+
+@pytest.mark.parametrize("load,deflection_mm", [("laden", 50.7), ("tare", 17.7)])
+def test_static_equilibrium(table, straight_track, load, deflection_mm):
+    wagon = SgnssWagon(load)
+    m = WagonModel(wagon, table, straight_track, 10.0)
+    r = m.run(1.5)
+    Q = r.Q[r.time > 1.0].mean(axis=0)
+    # each wheel load = total weight / 8 within 1 % (issue 5)
+    np.testing.assert_allclose(Q, wagon.static_wheel_load, rtol=0.01)
+    # spring-set deflection = hand calculation (domain brief §13): 17.7 / 50.7 mm
+    primary = m.susp_out[:32, 2] + m.static_spring_deflection
+    assert primary.mean() == pytest.approx(deflection_mm * MM, abs=0.2 * MM)
+    assert r.speed[-1] == pytest.approx(10.0, abs=0.02)
+
+
+def _crossings(x, y):
+    k = np.nonzero(np.sign(y[1:]) != np.sign(y[:-1]))[0]
+    return x[k] - y[k] * (x[k + 1] - x[k]) / (y[k + 1] - y[k])
+
+
+def test_kinematic_wavelength_rigid_bogie_klingel(table, straight_track):
+    """Wagon released with a 3 mm lateral offset at 10 m/s: the motion decays and its wavelength
+    matches the rigid-bogie Klingel formula λ = 2π√(b0·r0/tanγe)·√(1 + (a/b0)²) for the table's
+    equivalent conicity at the oscillation's amplitude, within 15 %. The formula assumes wheelsets
+    held rigidly in the frame, so the primary's guide clearance is set to zero here."""
+    wagon = SgnssWagon("laden", primary=PrimarySuspension(longitudinal_clearance=0.0))
+    m = WagonModel(wagon, table, straight_track, 10.0, y0=3 * MM)
+    r = m.run(6.0)
+    y, x = r.wheelset_y[:, 0], r.s
+    zc = _crossings(x, y)
+    assert zc.size >= 3
+    half = zc[1] - zc[0]
+    amp = np.max(np.abs(y[(x > zc[0]) & (x < zc[1])]))
+    con = equivalent_conicity(table.y / MM, table.rolling_radius_difference() / MM, [amp / MM])[0]
+    b0, r0, a = 0.75, 0.46, 0.9
+    klingel = 2 * math.pi * math.sqrt(b0 * r0 / con) * math.sqrt(1 + (a / b0) ** 2)
+    assert 2 * half == pytest.approx(klingel, rel=0.15)
+    assert np.max(np.abs(y[r.time > 5.0])) < 0.2 * 3 * MM      # decays below the critical speed
+
+
+def _curve_run(table, sign):
+    R, V = 300.0 * sign, 40 / 3.6
+    u = 1.5 * V**2 / (9.81 * 300.0) * sign                       # balanced: cant deficiency 0
+    track = Track([straight(30.0), clothoid(30.0, None, R, 0.0, u), arc(250.0, R, u)]).sample(0.25)
+    m = WagonModel(SgnssWagon("laden"), table, track, V, s_start=15.0)
+    return m.run(20.0, sample_every=4)
+
+
+def test_steady_curve_r300(table):
+    """R = 300 m, cant deficiency 0, 40 km/h: leading wheelsets with a positive angle of attack
+    and outer-wheel flange(-root) contact, trailing wheelsets nearer the centre, quasi-static
+    Y/Q < 0.8; reversing the curve mirrors every quantity."""
+    runs = {sign: _curve_run(table, sign) for sign in (1.0, -1.0)}
+    for sign, r in runs.items():
+        k = r.time > 16.0
+        aoa = r.angle_of_attack(sign)[k].mean(axis=0)
+        y = r.wheelset_y[k].mean(axis=0)
+        assert aoa[0] > 1e-3 and aoa[2] > 1e-3                   # leading wheelsets 1 and 3
+        assert abs(aoa[1]) < 0.3 * aoa[0] and abs(aoa[3]) < 0.3 * aoa[2]
+        assert np.all(np.abs(y[[1, 3]]) < np.abs(y[[0, 2]]))     # trailing nearer the centre
+        outer = 1 if sign > 0 else 0                             # left-hand curve: right rail outer
+        rec = r.record[k]
+        for ws in (0, 2):
+            w = 2 * ws + outer
+            loaded = rec[:, w, :, R_N] > 1e3
+            assert np.all(np.any(loaded & (rec[:, w, :, R_WHEEL_Y] < -20 * MM), axis=1))
+        YQ = np.abs(r.Y[k] / r.Q[k])
+        assert YQ.max() < 0.8
+    a, b = runs[1.0], runs[-1.0]
+    ka, kb = a.time > 16.0, b.time > 16.0
+    np.testing.assert_allclose(a.wheelset_y[ka].mean(0), -b.wheelset_y[kb].mean(0), atol=0.05 * MM)
+    Qa, Qb = a.Q[ka].mean(0), b.Q[kb].mean(0)
+    np.testing.assert_allclose(Qa.reshape(4, 2), Qb.reshape(4, 2)[:, ::-1], rtol=0.01)
+
+
+def test_derailment_detected_and_results_kept():
+    """A table covering only ±2 mm forces the wheelsets out of range in the curve: the run stops
+    with a DerailmentError that says where, and the samples up to then stay readable."""
+    narrow = dynamics_table(s1002(), rail_60e1("1/40"), y_max=2 * MM)
+    track = Track([straight(30.0), clothoid(20.0, None, 200.0, 0.0, 0.0), arc(200.0, 200.0, 0.0)]).sample(0.25)
+    m = WagonModel(SgnssWagon("tare"), narrow, track, 12.0, s_start=15.0)
+    with pytest.raises(DerailmentError, match=r"wheelset \d left the contact-table range .* s = ") as err:
+        m.run(10.0)
+    res = err.value.result
+    assert res.status == "failed" and res.time.size > 10
+    assert np.all(np.isfinite(res.record))
+
+
+def test_contact_samples_hand_over(table, straight_track):
+    from wear.samples import ContactSamples
+
+    m = WagonModel(SgnssWagon("tare"), table, straight_track, 8.0)
+    samples = ContactSamples.from_mapping(m.run(0.5, sample_every=2).contact_samples())
+    assert samples.normal_force.shape[1:] == (8, 3)
+    assert np.all(samples.normal_force[samples.valid] > 0)
+    np.testing.assert_allclose(samples.dt[1:], 0.01, rtol=1e-6)
