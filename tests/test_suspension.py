@@ -118,12 +118,12 @@ def test_lenoir_friction_sign_saturation_and_load_proportionality():
     for dz in (17.7 * MM, 50.7 * MM):
         f_max = coef * spring_set_vertical_force(dz, p)
         fz, fy = lenoir_friction_force(dz, 100 * eps, 0.0, p)
-        assert fz == pytest.approx(f_max, rel=1e-4) and fy == 0.0            # saturated, resisting
+        assert fz == pytest.approx(f_max, rel=1e-3) and fy == 0.0            # saturated, resisting
         fz, fy = lenoir_friction_force(dz, -100 * eps, 0.0, p)
-        assert fz == pytest.approx(-f_max, rel=1e-4)
+        assert fz == pytest.approx(-f_max, rel=1e-3)
         # 2-D: the force is anti-parallel to the sliding direction with magnitude f_max
         fz, fy = lenoir_friction_force(dz, 0.3, -0.4, p)
-        assert math.hypot(fz, fy) == pytest.approx(f_max, rel=1e-4)
+        assert math.hypot(fz, fy) == pytest.approx(f_max, rel=1e-3)
         assert fz / fy == pytest.approx(0.3 / -0.4)
         assert lenoir_friction_force(dz, 0.0, 0.0, p) == (0.0, 0.0)
     # friction proportional to the vertical load
@@ -195,9 +195,9 @@ def test_side_bearer():
     lift = -sb.preload / sb.stiffness - sb.kink_width
     assert side_bearer_force(lift, 1.0, 1.0, sb) == (0.0, 0.0, 0.0)     # body lifted: no friction
     n, fx, fy = side_bearer_force(2 * MM, 1.0, 0.0, sb)
-    assert fx == pytest.approx(sb.mu * n, rel=1e-5) and fx > 0 and fy == 0.0
+    assert fx == pytest.approx(sb.mu * n, rel=1e-3) and fx > 0 and fy == 0.0   # rel error ε²/2v²
     n, fx, fy = side_bearer_force(2 * MM, -0.6, 0.8, sb)
-    assert math.hypot(fx, fy) == pytest.approx(sb.mu * n, rel=1e-5) and fx < 0 < fy
+    assert math.hypot(fx, fy) == pytest.approx(sb.mu * n, rel=1e-3) and fx < 0 < fy
     h = 1e-6
     d = np.arange(-20 * MM, 15 * MM, h)
     nn = side_bearer_force(d, 0.0, 0.0, sb)[0]

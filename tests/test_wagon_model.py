@@ -52,8 +52,10 @@ def test_kinematic_wavelength_rigid_bogie_klingel(table, straight_track):
     """Wagon released with a 3 mm lateral offset at 10 m/s: the motion decays and its wavelength
     matches the rigid-bogie Klingel formula λ = 2π√(b0·r0/tanγe)·√(1 + (a/b0)²) for the table's
     equivalent conicity at the oscillation's amplitude, within 15 %. The formula assumes wheelsets
-    held rigidly in the frame, so the primary's guide clearance is set to zero here."""
-    wagon = SgnssWagon("laden", primary=PrimarySuspension(longitudinal_clearance=0.0))
+    held rigidly in the frame, so the primary's guide clearance is set to zero and the Lenoir
+    friction regularisation narrowed (stick holds the axleboxes laterally) here."""
+    rigid = PrimarySuspension(longitudinal_clearance=0.0, friction_velocity_width=2e-3)
+    wagon = SgnssWagon("laden", primary=rigid)
     m = WagonModel(wagon, table, straight_track, 10.0, y0=3 * MM)
     r = m.run(6.0)
     y, x = r.wheelset_y[:, 0], r.s

@@ -25,7 +25,8 @@ class WheelRailElement:
 
     def __init__(self, mbs, exu_items, node_numbers, tables: list[PackedTable], track_sample: dict,
                  creep_table: np.ndarray, irregularities=None, params: np.ndarray | None = None,
-                 s_initial=None, jacobian: bool = True, table_gauge: float | None = None):
+                 s_initial=None, jacobian: bool = True, table_gauge: float | None = None,
+                 fade_start: float | None = None):
         self.mbs = mbs
         self.nodes = list(node_numbers)
         n = len(self.nodes)
@@ -37,7 +38,8 @@ class WheelRailElement:
         self.fields = np.ascontiguousarray(np.stack([t.fields for t in tables]))
         self.rigid = np.ascontiguousarray(np.stack([t.rigid for t in tables]))
         self.ty0, self.tdy = tables[0].y0, tables[0].dy
-        self.trk, self.s0, self.ds = pack_track(track_sample, irregularities, table_gauge)
+        self.trk, self.s0, self.ds = pack_track(track_sample, irregularities, table_gauge,
+                                                fade_start=fade_start)
         self.par = parameters() if params is None else np.asarray(params, dtype=float)
         self.ct = creep_table
         self.qref = np.concatenate([np.asarray(mbs.GetNodeParameter(nd, "referenceCoordinates"), float)

@@ -222,7 +222,8 @@ class WagonModel:
         self.contact = WheelRailElement(mbs, ei, [w[0] for w in self.wheelsets], self.packed, track_sample, ct,
                                         irregularities=irregularities, params=par,
                                         s_initial=[x0 + xw for xw in ws_x], jacobian=jacobian,
-                                        table_gauge=self.tables[0].gauge)
+                                        table_gauge=self.tables[0].gauge,
+                                        fade_start=x0 + max(ws_x) + 1.0)
         self.s_drive = np.array([x0, 0.0])
 
         def susp_uf(mbs_, t, item, q, q_t):

@@ -174,7 +174,10 @@ class PrimarySuspension:
     lenoir_link_length : pendulum length of the link [m] — [A: 0.12 m].
     lenoir_load_share : share of the spring-set vertical force carried by the link [-]
         — [A: 0.5 — one link per axlebox loaded like one of its two spring sets, spread over both].
-    friction_velocity_width : regularisation velocity of the 2-D Coulomb law [m/s] — [A: 2 mm/s].
+    friction_velocity_width : regularisation velocity of the 2-D Coulomb law [m/s] — [A: 20 mm/s;
+        below it "stick" acts as a viscous damper F_max/ε. 2 mm/s is closer to dry friction but
+        makes the implicit solver's Newton iteration stall on track irregularities (0.33 vs
+        0.12 wall-s per simulated s measured), see benchmarks/bench_wagon.py].
     longitudinal_clearance : free longitudinal travel to the axlebox-guide stop [m] — [A: 1 mm;
         with 5 mm the wheelsets steer almost radially (leading-axle angle of attack 0.5 mrad in
         R = 300 m), unlike the stiff-yaw Y25; with 1 mm the guides engage in curves: 2.8 mrad].
@@ -199,7 +202,7 @@ class PrimarySuspension:
     lenoir_angle: float = math.radians(20.0)
     lenoir_link_length: float = 0.12
     lenoir_load_share: float = 0.5
-    friction_velocity_width: float = 2.0e-3
+    friction_velocity_width: float = 20.0e-3
     longitudinal_clearance: float = 1.0e-3
     k_long_bump: float = 10e6
     longitudinal_shear_factor: float = 1.0
@@ -320,7 +323,8 @@ class SideBearer:
     k_bump : bump-stop stiffness [N/m] — [A: 20 MN/m].
     mu : friction coefficient plate / car-body pad [-] — [A: 0.3].
     kink_width : C1 regularisation width of lift-off and bump-stop kinks [m] — [A: 0.5 mm].
-    friction_velocity_width : regularisation velocity of the plate friction [m/s] — [A: 1 mm/s].
+    friction_velocity_width : regularisation velocity of the plate friction [m/s] — [A: 10 mm/s,
+        for the same solver reason as the Lenoir friction].
     half_spacing : lateral distance of each bearer from the pivot, b* [m] — [P §5.1: 0.85 m].
     """
 
@@ -330,7 +334,7 @@ class SideBearer:
     k_bump: float = 20e6
     mu: float = 0.3
     kink_width: float = 0.5e-3
-    friction_velocity_width: float = 1.0e-3
+    friction_velocity_width: float = 10.0e-3
     half_spacing: float = 0.85
 
     def __post_init__(self):

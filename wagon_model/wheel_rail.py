@@ -164,7 +164,13 @@ def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: floa
     return PackedTable(np.ascontiguousarray(out), np.ascontiguousarray(rigid), float(table.y[0]), float(table.step))
 
 
-def pack_track(sample: dict, irregularities=None, table_gauge: float | None = None) -> tuple[np.ndarray, float, float]:
+#: irregularities are faded in over this distance from the start of the track sample [m], so
+#: that a run starts from the static equilibrium on the nominal track
+IRREGULARITY_FADE_IN = 30.0
+
+
+def pack_track(sample: dict, irregularities=None, table_gauge: float | None = None,
+               fade_in: float = IRREGULARITY_FADE_IN, fade_start: float | None = None) -> tuple[np.ndarray, float, float]:
     """Track arrays for the kernel from :meth:`wagon_model.track.Track.sample` (uniform s).
 
     The contact tables are built for one gauge (``table_gauge``); a wider gauge along the track
@@ -185,8 +191,11 @@ def pack_track(sample: dict, irregularities=None, table_gauge: float | None = No
     trk[:, T_KAPPA] = sample["curvature"]
     if irregularities is not None:
         r = irregularities.rails(s)
-        trk[:, T_ZL], trk[:, T_ZR] = r.z_left, r.z_right
-        trk[:, T_YL], trk[:, T_YR] = r.y_left, r.y_right
+        s_f = s[0] if fade_start is None else fade_start
+        x = np.clip((s - s_f) / fade_in, 0.0, 1.0) if fade_in > 0 else np.ones_like(s)
+        w = x * x * (3.0 - 2.0 * x)
+        trk[:, T_ZL], trk[:, T_ZR] = w * r.z_left, w * r.z_right
+        trk[:, T_YL], trk[:, T_YR] = w * r.y_left, w * r.y_right
     if table_gauge is not None and "gauge" in sample:
         widening = np.asarray(sample["gauge"], dtype=float) - table_gauge
         trk[:, T_YL] += 0.5 * widening
