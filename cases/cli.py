@@ -12,7 +12,7 @@ import importlib
 import sys
 
 #: subcommand modules in cases.commands, in the order shown by ``railwear --help``
-COMMANDS = ["geometry", "surrogate"]
+COMMANDS = ["run", "show", "plot", "geometry", "surrogate"]
 
 
 class UserInputError(Exception):
@@ -24,7 +24,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from contact.errors import ContactError, ProfileError
 
     errors += [ProfileError, ContactError]
-    for mod, name in [("cases.config", "ConfigError"), ("wear.errors", "WearError"),
+    for mod, name in [("cases.config", "ConfigError"), ("wear.errors", "WearError"), ("cases.line", "LineError"),
                       ("surrogate.errors", "SurrogateError"),
                       ("wagon_model.errors", "SimulationError")]:
         try:

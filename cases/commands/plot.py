@@ -1,0 +1,23 @@
+"""``railwear plot``: redraw the figures of an existing result file."""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plot", help="redraw the figures of a result file",
+                       description="Redraw the wear-depth (paper Fig. 10) and profile (Fig. 14) figures "
+                                   "of a railwear result file.")
+    p.add_argument("result", type=Path, help="result file written by 'railwear run'")
+    p.add_argument("--out", type=Path, default=None, help="folder for the figures (default: beside the file)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from cases.run import plot_result
+
+    if not args.result.exists():
+        raise FileNotFoundError(f"{args.result}: no such result file")
+    for f in plot_result(args.result, args.out or args.result.parent):
+        print(f"figure: {f}")
+    return 0

@@ -1,0 +1,46 @@
+"""``railwear run``: run a case file (dynamics ⇄ wear loop) and report the wheel wear."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from cases.atomic import atomic_output
+
+
+def _stretch(text: str):
+    try:
+        a, b = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--stretch '{text}' is not of the form S0:S1 (km)") from None
+    if not (0 <= a < b):
+        raise argparse.ArgumentTypeError(f"--stretch {text}: needs 0 <= S0 < S1 (km)")
+    return a * 1e3, b * 1e3
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="run a case: dynamics and wear loop, result file, figures",
+                       description="Run a case file (TOML): the wagon on the line with the wear loop "
+                                   "(profile updates every 0.01 mm of wear by default). Writes "
+                                   "OUT/<case>.h5 (complete, or marked failed with the reason) and figures.")
+    p.add_argument("case", type=Path, help="case file (TOML), e.g. cases/cases/demo_short.toml")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
+    p.add_argument("--stretch", type=_stretch, default=None, metavar="S0:S1",
+                   help="run only this stretch of the line, in km (e.g. 0:2.5)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (batch use)")
+    p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from cases.config import load_case
+    from cases.run import run_case
+
+    case = load_case(args.case)
+    summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet)
+    for line in summary.lines():
+        print(line)
+    if args.json:
+        with atomic_output(args.json) as tmp:
+            tmp.write_text(json.dumps(summary.as_dict(), indent=1))
+    return 0 if summary.status == "complete" else 3

@@ -1,0 +1,261 @@
+"""``railwear run``: a case file → wheel wear, with the worn profiles fed back (paper Fig. 7).
+
+Thin orchestration: builds the wheel and rail profiles, the line (stretch, direction), the wagon
+and the irregularities from a validated :class:`cases.config.Case`, runs
+:func:`wear.loop.wear_loop` with :func:`wagon_model.simulate.simulate_stretch` as the dynamics,
+and writes the HDF5 result (complete or marked failed), the summary and the figures.
+
+Reverse running (the return trip of a shuttle that is not turned, paper §4.2): the line is run
+backwards — chainage mirrored, curvature and superelevation negated — and the wagon leads with
+wheelset 4, its right wheels on the left: the simulated wheel order is the physical order
+reversed (1L ↔ 4R, 1R ↔ 4L, …), and the lateral axis of each patch flips with it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cases.line import load_line
+from cases.results import WHEEL_NAMES, ResultSummary, write_result
+from contact.profile_io import load_profile
+from contact.profiles import rail_by_name, s1002_scaled, wheel_by_name
+
+
+# ----------------------------------------------------------------------------------------------
+# building blocks
+# ----------------------------------------------------------------------------------------------
+def wheel_profiles(case) -> list:
+    """The 8 initial wheel profiles (1L … 4R) of the case."""
+    w = case.wheel
+    if w.file is not None:
+        base = load_profile(w.file, "wheel")
+    elif w.a is not None and w.profile in (None, "", "S1002"):
+        base = s1002_scaled(w.a)
+    else:
+        base = wheel_by_name(w.profile)
+    out = [base] * 8
+    for name, spec in (w.per_wheel or {}).items():
+        i = WHEEL_NAMES.index(name)
+        p = Path(str(spec))
+        out[i] = load_profile(p, "wheel") if p.suffix.lower() in (".prw", ".csv", ".txt", ".dat") else wheel_by_name(str(spec))
+    return out
+
+
+def rail_profile(case):
+    r = case.rail
+    if r.file is not None:
+        return load_profile(r.file, "rail")
+    return rail_by_name(r.profile, r.inclination)
+
+
+def wagon(case):
+    from dataclasses import fields
+
+    from wagon_model.parameters import PrimarySuspension, SgnssWagon
+
+    prim = PrimarySuspension(k_outer=case.vehicle.k_outer, k_total=case.vehicle.k_outer + case.vehicle.k_inner,
+                             **(case.vehicle.primary_overrides or {}))
+    allowed = {f.name for f in fields(SgnssWagon)}
+    extra = {k: v for k, v in (case.vehicle.wagon_overrides or {}).items() if k in allowed}
+    return SgnssWagon(case.vehicle.load, primary=prim, wheel_rail_friction=case.contact.mu, **extra)
+
+
+def _straight_start(line, s0: float) -> float:
+    """Largest chainage ≤ s0 from which the next 20 m are straight (the wagon starts on a
+    straight; a stretch beginning in a curve gets a lead-in)."""
+    s = np.arange(line.s_start, s0 + 1e-9, 1.0)[::-1]
+    kap = np.abs(line.track.at(s).curvature)
+    for si, k in zip(s, kap):
+        ahead = np.abs(line.track.at(np.linspace(si, si + 20.0, 21)).curvature)
+        if np.all(ahead < 1e-6):
+            return float(si)
+    return float(line.s_start)
+
+
+@dataclass
+class Route:
+    """The stretch as the dynamics runs it: track sample and speed profile for both directions."""
+
+    forward: dict
+    reverse: dict
+    speed_forward: tuple
+    speed_reverse: tuple
+    s0: float
+    s1: float
+    lead_in: float
+
+
+def build_route(line, stretch, ds: float = 0.05) -> Route:
+    s0, s1 = stretch if stretch is not None else (line.s_start, line.s_end)
+    s0, s1 = max(s0, line.s_start), min(s1, line.s_end)
+    start = _straight_start(line, s0)
+    sub = line.stretch(start, s1)
+    fwd = sub.track.sample(ds)
+    sp = (np.asarray(sub.speed_s, float), np.asarray(sub.speed_v, float))
+    # reverse: mirror chainage, negate curvature and superelevation
+    from wagon_model.track import Track
+
+    s = fwd["s"]
+    s_rev = (s[-1] - s[::-1]) + s[0]
+    rev_track = Track.from_samples(s_rev, -fwd["curvature"][::-1], -fwd["superelevation"][::-1])
+    rev = rev_track.sample(ds)
+    sp_rev = ((sp[0][-1] - sp[0][::-1]) + sp[0][0], sp[1][::-1])
+    return Route(fwd, rev, sp, sp_rev, s0, s1, s0 - start)
+
+
+def _flip_samples(samples: dict) -> dict:
+    """Samples of a reversed run mapped to the physical wheels (reversed order, lateral flip)."""
+    out = {}
+    for k, v in samples.items():
+        v = np.asarray(v)
+        out[k] = v[:, ::-1, :] if v.ndim == 3 else v
+    for k in ("creepage_y", "spin"):
+        out[k] = -out[k]
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None) -> ResultSummary:
+    """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
+    enabled, the figures. ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
+    (tests) raises inside the loop after that many iterations to exercise the failure path."""
+    from contact.creep_law import creep_table
+    from wagon_model.errors import WagonModelError
+    from wagon_model.irregularities import TrackIrregularities
+    from wagon_model.simulate import simulate_stretch
+    from wear.accumulate import WearSettings
+    from wear.depth import WearModel
+    from wear.errors import WearError
+    from wear.loop import LoopSettings, wear_loop
+
+    t_start = time.perf_counter()
+    out = Path(out_dir) if out_dir is not None else Path(case.output.folder)
+    out.mkdir(parents=True, exist_ok=True)
+    result_file = out / f"{case.name}.h5"
+    line = load_line(case.line.file)
+    route = build_route(line, stretch or case.line.stretch)
+    stretch_len = route.s1 - route.s0
+    profiles0 = wheel_profiles(case)
+    rail = rail_profile(case)
+    wg = wagon(case)
+    irr = None if case.track.irregularity == "none" else TrackIrregularities(case.track.irregularity, case.track.seed)
+    creep_table(wg.poisson_ratio)
+    if case.wear.mileage is not None:
+        mileage = case.wear.mileage
+    else:
+        mileage = (case.wear.trips or 1) * stretch_len
+    settings = LoopSettings(mileage=mileage, delta_d=case.wear.step, window_fraction=case.wear.smoothing_fraction,
+                            round_trip=case.wear.round_trip)
+    law = "usfd" if case.wear.law.startswith("usfd") else "archard"
+    model = WearModel(law=law)
+    if case.wear.law == "usfd-continuous":
+        from wear.laws import UsfdParams
+        model = WearModel(law="usfd", usfd=UsfdParams(variant="continuous"))
+    wsettings = WearSettings(model=model, method=case.contact.method, cells=tuple(case.contact.grid))
+    bar = None
+    if not quiet:
+        from tqdm import tqdm
+        bar = tqdm(total=round(mileage / 1e3, 3), unit="km", desc=f"{case.name}", dynamic_ncols=True,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} km mileage [{elapsed}<{remaining}]")
+    state = {"iteration": 0}
+
+    def simulate(profiles, direction):
+        fwd = direction == "forward"
+        if case.line.direction == "reverse":
+            fwd = not fwd
+        track = route.forward if fwd else route.reverse
+        speed = route.speed_forward if fwd else route.speed_reverse
+        sim_profiles = list(profiles) if fwd else list(profiles)[::-1]
+        s_first = track["s"][0]
+        if bar is not None:
+            bar.set_description(f"{case.name} it {state['iteration'] + 1} {direction}")
+
+        def progress(t, s):
+            if bar is not None and int(t * 200) % 200 == 0:
+                bar.set_postfix_str(f"km {(s - s_first) / 1e3:5.2f}/{(track['s'][-1] - s_first) / 1e3:.2f}", refresh=True)
+
+        runr = simulate_stretch(sim_profiles, rail, track, speed, wg, irregularities=irr, mu=case.contact.mu,
+                                step=case.solver.step, sample_every=case.output.sample_every,
+                                gauge=case.track.gauge, flange_back=case.track.flange_back, progress=progress)
+        samples = runr.samples
+        # the lead-in before the requested stretch does not count
+        keep = samples["s"] >= (track["s"][0] + route.lead_in) if fwd else samples["s"] <= track["s"][-1] - route.lead_in
+        samples = {k: (np.asarray(v)[keep] if np.ndim(v) >= 1 and np.shape(v)[0] == keep.size else v)
+                   for k, v in samples.items()}
+        distance = float(np.sum(samples["speed"] * samples["dt"]))
+        if not fwd:
+            samples = _flip_samples(samples)
+        return samples, distance, runr.result
+
+    def on_iteration(res):
+        state["iteration"] += 1
+        if bar is not None:
+            bar.n = round(res.mileage / 1e3, 3)
+            bar.refresh()
+        if fail_after is not None and state["iteration"] >= fail_after:
+            raise WearError("test", f"injected failure after iteration {state['iteration']}")
+
+    status, reason, loop = "complete", "", None
+    try:
+        loop = wear_loop(simulate, profiles0, settings, wsettings, on_iteration=on_iteration)
+    except (WagonModelError, WearError) as exc:
+        status, reason = "failed", f"{type(exc).__name__}: {exc}"
+        loop = getattr(exc, "loop", None)
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t_start
+    write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
+                 loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
+                 thin=case.output.thin_samples)
+    areas = {}
+    total = 0.0
+    if loop is not None and loop.iterations:
+        a = loop.area * 1e6
+        areas = {n: float(v) for n, v in zip(WHEEL_NAMES, a)}
+        total = float(a.sum())
+    summary = ResultSummary(status, reason, case.name, total, areas, (loop.mileage if loop else 0.0) / 1e3, wall,
+                            str(result_file), len(loop.iterations) if loop else 0)
+    if case.output.figures and loop is not None and loop.iterations:
+        summary.figures = plot_result(result_file, out, line=line)
+    return summary
+
+
+def plot_result(result_file, out_dir, line=None) -> list[str]:
+    """Figures of a result file: wear depth of the 8 wheels (paper Fig. 10), original vs worn
+    profile of the most worn wheel (Fig. 14), and the line (Fig. 3) when ``line`` is given."""
+    import h5py
+
+    from contact.profiles import WheelProfile
+    from wear.report import plot_profiles, plot_wear_depth
+
+    out_dir = Path(out_dir)
+    stem = Path(result_file).stem
+    files = []
+    with h5py.File(result_file, "r") as f:
+        if "summary" not in f or "depth" not in f["summary"]:
+            return files
+        y = f["y"][()]
+        depth = f["summary/depth"][()]
+        dr0 = f["initial/dr"][()]
+        dr1 = f["summary/final_dr"][()]
+        mileage = float(f.attrs["mileage_m"]) / 1e3
+        name = str(f.attrs["case_name"])
+    p = out_dir / f"{stem}_wear_depth.png"
+    plot_wear_depth(y, depth, p, title=f"{name}: wear depth after {mileage:.2f} km")
+    files.append(str(p))
+    w = int(np.argmax(depth.max(axis=1)))
+    p = out_dir / f"{stem}_profiles.png"
+    plot_profiles(WheelProfile(y, dr0[w], "original"), WheelProfile(y, dr1[w], f"worn {WHEEL_NAMES[w]}"), p,
+                  title=f"{name}: wheel {WHEEL_NAMES[w]} after {mileage:.2f} km")
+    files.append(str(p))
+    if line is not None:
+        from cases.line import plot_line
+        p = out_dir / f"{stem}_line.png"
+        plot_line(line, p)
+        files.append(str(p))
+    return files

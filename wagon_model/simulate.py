@@ -1,0 +1,75 @@
+"""Run the wagon over a stretch of line with given wheel profiles: the one function the wear loop
+calls (docs/architecture.md: wear/ knows nothing of Exudyn internals).
+
+The contact tables are built for the current profiles of the eight wheels (one table per
+wheelset, its left and right wheel may differ), the Exudyn model is assembled and run from the
+start of the stretch to its end, and the contact samples are returned in the hand-over format.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wagon_model.errors import SimulationError
+from wagon_model.model import RunResult, WagonModel
+from wagon_model.parameters import SgnssWagon
+from wagon_model.wheel_rail import dynamics_table
+
+#: the car-body centre starts this far into the stretch (the trailing wheelset is 8 m behind it)
+START_OFFSET = 10.0
+#: and the run ends this far before the end of the track sample
+END_MARGIN = 16.0
+
+
+@dataclass
+class StretchRun:
+    """Output of :func:`simulate_stretch`."""
+
+    samples: dict          #: contact samples (wagon_model.model.RunResult.contact_samples)
+    distance: float        #: distance travelled by the car body [m]
+    result: RunResult      #: the full run (wheelset motion, Y, Q, ...)
+
+
+def travel_time(speed_s, speed_v, s0: float, s1: float) -> float:
+    """Time [s] to run from ``s0`` to ``s1`` [m] on the speed profile (trapezoidal ∫ ds/v)."""
+    s = np.linspace(s0, s1, max(int((s1 - s0) / 0.5) + 2, 2))
+    v = np.interp(s, speed_s, speed_v)
+    return float(np.trapezoid(1.0 / v, s))
+
+
+def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon, *, irregularities=None,
+                     mu: float | None = None, step: float = 5e-3, sample_every: float = 0.1,
+                     gauge: float = 1.435, flange_back: float = 1.360, progress=None) -> StretchRun:
+    """Run the wagon over the whole track sample.
+
+    ``wheels``: 8 :class:`contact.profiles.WheelProfile` (1L, 1R, …, 4R, wheelset 1 leading) or one
+    for all; ``rail``: :class:`contact.profiles.RailProfile`; ``track_sample`` from
+    :meth:`wagon_model.track.Track.sample`; ``speed``: ``(s [m], v [m/s])`` arrays or a constant
+    [m/s]; ``sample_every`` [m] the target distance between contact samples; ``progress(t, s)``
+    is called after every step.
+    """
+    if not isinstance(wheels, (list, tuple)):
+        wheels = [wheels] * 8
+    if len(wheels) != 8:
+        raise SimulationError(f"{len(wheels)} wheel profiles given, 8 needed (1L … 4R)", "wheels")
+    tables = [dynamics_table(wheels[2 * i], rail, wheel_right=wheels[2 * i + 1], gauge=gauge,
+                             flange_back=flange_back, nominal_radius=wagon.wheel_radius) for i in range(4)]
+    s = np.asarray(track_sample["s"], dtype=float)
+    if np.isscalar(speed):
+        speed = (np.array([s[0], s[-1]]), np.array([float(speed)] * 2))
+    sp_s, sp_v = (np.asarray(a, dtype=float) for a in speed)
+    s_start = s[0] + START_OFFSET
+    s_end = s[-1] - END_MARGIN
+    if s_end <= s_start + 1.0:
+        raise SimulationError(f"stretch of {s[-1] - s[0]:.1f} m is too short for the wagon "
+                              f"(needs > {START_OFFSET + END_MARGIN + 1:.0f} m)", "stretch")
+    duration = travel_time(sp_s, sp_v, s_start, s_end)
+    v_mean = (s_end - s_start) / duration
+    n_every = max(1, int(round(sample_every / (v_mean * step))))
+    model = WagonModel(wagon, tables, track_sample, (sp_s, sp_v), irregularities=irregularities,
+                       s_start=s_start, mu=mu, step=step)
+    result = model.run(duration, sample_every=n_every, progress=progress)
+    return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
+                      result)
