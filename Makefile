@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test install clean
+.PHONY: demo test install clean geometry
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,7 +16,12 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
+# the main job: a short case (S1002, laden, 2.5 km of the Rübeland line, wear loop), figures in out/
 demo: $(STAMP)
+	$(BIN)/railwear run cases/cases/demo_short.toml --out out --json out/demo_summary.json
+
+# the contact-geometry report of S1002 on 60E1 1:40 (conicity, contact points)
+geometry: $(STAMP)
 	$(BIN)/railwear geometry --wheel S1002 --rail 60E1 --inclination 1/40 --out out
 
 test: $(STAMP)

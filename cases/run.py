@@ -31,12 +31,7 @@ from contact.profiles import rail_by_name, s1002_scaled, wheel_by_name
 def wheel_profiles(case) -> list:
     """The 8 initial wheel profiles (1L … 4R) of the case."""
     w = case.wheel
-    if w.file is not None:
-        base = load_profile(w.file, "wheel")
-    elif w.a is not None and w.profile in (None, "", "S1002"):
-        base = s1002_scaled(w.a)
-    else:
-        base = wheel_by_name(w.profile)
+    base = load_profile(w.file, "wheel") if w.file is not None else s1002_scaled(w.a)
     out = [base] * 8
     for name, spec in (w.per_wheel or {}).items():
         i = WHEEL_NAMES.index(name)
@@ -136,7 +131,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     out = Path(out_dir) if out_dir is not None else Path(case.output.folder)
     out.mkdir(parents=True, exist_ok=True)
     result_file = out / f"{case.name}.h5"
-    line = load_line(case.line.file)
+    line = load_line(case.line.file, v_stop_kmh=case.line.v_stop * 3.6)
     route = build_route(line, stretch or case.line.stretch)
     stretch_len = route.s1 - route.s0
     profiles0 = wheel_profiles(case)

@@ -1,8 +1,16 @@
 """contact: wheel/rail profiles, contact geometry, EN 15302 conicity, Hertz, Kalker, FASTSIM,
 FaStrip and the creep-force law used by the dynamics. SI units (m, N, Pa, rad) throughout."""
 from contact.errors import ContactError, ProfileError
+from contact.conicity import equivalent_conicity, tolerance_band
+from contact.geometry import ContactTable, WheelsetTrack, gauge_widening
+from contact.profile_io import load_profile, read_csv, read_simpack, write_csv, write_simpack
+from contact.profiles import (RailProfile, WheelProfile, rail_60e1, rail_by_name, s1002, s1002_scaled,
+                              wheel_by_name)
 
-__all__ = ["ContactError", "ProfileError"]
+__all__ = ["ContactError", "ProfileError", "WheelProfile", "RailProfile", "s1002", "s1002_scaled",
+           "wheel_by_name", "rail_60e1", "rail_by_name", "load_profile", "read_simpack", "write_simpack",
+           "read_csv", "write_csv", "WheelsetTrack", "ContactTable", "gauge_widening",
+           "equivalent_conicity", "tolerance_band"]
 
 # --- contact mechanics (Hertz, Kalker, FASTSIM/FaStrip, creep law) ---
 from contact.creep_law import creep_forces, creep_forces_nb, creep_table  # noqa: E402

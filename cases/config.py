@@ -1,0 +1,939 @@
+"""Case files: the TOML schema of one railwear run, validated (pydantic v2) and converted to SI.
+
+A case file names the vehicle (load state, primary stiffness), the wheel and rail profiles, the
+line and the stretch of it, the track, the contact and wear models, the solver and the output::
+
+    case = load_case("cases/cases/demo_short.toml")
+    case.vehicle.k_outer        # N/m   (file: vehicle.k_outer_kN_per_m, kN/m)
+    case.line.stretch           # (s0, s1) in m (file: line.stretch_km, km) or None
+    case2 = case.with_overrides({"vehicle.k_outer_kN_per_m": 600, "wheel.a": 1.03})
+    text = case.to_toml()       # echo for result files; parse_case(text) == case
+
+Two layers:
+
+* the **file schema** (:class:`CaseFile` and its ``*Section`` models): the keys and the units
+  engineers write (km/h, kN/m, mm, km); every key is documented in its ``Field(description=...)``
+  (unit, default, meaning); ``extra="forbid"`` and strict types everywhere (a string is never
+  coerced to a number, ``nan``/``inf`` are rejected);
+* the **run object** (:class:`Case` and its frozen dataclasses): SI attribute names without unit
+  suffix (m, m/s, N/m, rad, s), consumed by the runner.
+
+Every problem (TOML syntax, unknown key, wrong type, out-of-range value, bad enum, missing file)
+raises :class:`ConfigError` before any simulation, and its text is ONE line
+``<file>: <key.path>: <reason>`` (the CLI prefixes ``ConfigError: ``).
+
+Relative file paths in a case (``line.file``, ``wheel.file``, ``wheel.per_wheel.*``,
+``rail.file``) resolve against the folder of the case file; ``output.folder`` resolves against the
+current directory at run time (NOT the case file's folder).
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
+                      field_validator, model_validator)
+
+__all__ = [
+    "ConfigError",
+    "Case",
+    "VehicleCase",
+    "WheelCase",
+    "RailCase",
+    "LineCase",
+    "TrackCase",
+    "ContactCase",
+    "WearCase",
+    "SolverCase",
+    "OutputCase",
+    "CaseFile",
+    "load_case",
+    "parse_case",
+    "K_TOTAL_KN_PER_M",
+    "K_SUM_MAX_KN_PER_M",
+    "WHEEL_POSITIONS",
+]
+
+#: k_outer + k_inner of the paper's design study [kN/m] (paper §4.1); default k_inner = this − k_outer
+K_TOTAL_KN_PER_M = 1306.0
+#: upper limit of k_outer + k_inner [kN/m]
+K_SUM_MAX_KN_PER_M = 2000.0
+#: wheel names: wheelset 1…4 (1 = leading in the forward direction), L/R = left/right
+WHEEL_POSITIONS = tuple(f"{i}{side}" for i in range(1, 5) for side in "LR")
+
+_WHEEL_FILE_SUFFIXES = (".prw", ".csv")
+_RAIL_FILE_SUFFIXES = (".prr", ".csv", ".txt", ".dat")
+#: PrimarySuspension fields that are set from [vehicle] and may not be overridden in [vehicle.primary]
+_PRIMARY_RESERVED = {"k_outer": "k_outer_kN_per_m", "k_inner": "k_inner_kN_per_m",
+                     "k_total": "k_outer_kN_per_m / k_inner_kN_per_m"}
+#: SgnssWagon fields set elsewhere in the case (not allowed in [vehicle.wagon])
+_WAGON_RESERVED = {"load_state": "vehicle.load", "wheel_rail_friction": "contact.mu",
+                   "back_to_back": "track.flange_back_mm"}
+#: groups of keys of which at most one may be given; an override of one drops the others
+_EXCLUSIVE = (("wheel", ("profile", "a", "file")), ("wear", ("mileage_km", "trips")))
+
+
+# =============================================================================================
+# errors
+# =============================================================================================
+class ConfigError(ValueError):
+    """A case file (or an override) is unusable. ``str()`` is one line ``file: key.path: reason``.
+
+    Attributes: ``file`` (str), ``key`` (dotted key path, or ``(file)`` / ``(syntax)``), ``reason``.
+    """
+
+    def __init__(self, file, key: str, reason: str):
+        self.file, self.key = str(file), key
+        self.reason = " ".join(str(reason).split()).replace(" ,", ",")  # always one line
+        super().__init__(f"{self.file}: {self.key}: {self.reason}")
+
+
+class _KeyedError(ValueError):
+    """Raised inside validators to point the error at ``key`` below the validated model."""
+
+    def __init__(self, key: str, reason: str):
+        self.key, self.reason = key, reason
+        super().__init__(reason)
+
+
+# =============================================================================================
+# helpers for the validators
+# =============================================================================================
+def _base_dir(info: ValidationInfo) -> Path:
+    ctx = info.context or {}
+    base = ctx.get("base_dir")
+    return Path(base) if base is not None else Path.cwd()
+
+
+def _resolve_file(value: str, info: ValidationInfo, suffixes: tuple[str, ...] | None = None) -> str:
+    """Absolute path of ``value`` (relative to the case file's folder); must be an existing file."""
+    if not value.strip():
+        raise ValueError("empty file name")
+    path = Path(value).expanduser()
+    if not path.is_absolute():
+        path = _base_dir(info) / path
+    path = Path(path.resolve())
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise ValueError(f"file must end in {' or '.join(suffixes)}, got '{value}'")
+    if not path.is_file():
+        raise ValueError(f"file not found: {path}")
+    return str(path)
+
+
+def _wheel_name(value: str) -> str:
+    """Canonical wheel-profile name (validated by contact.profiles.parse_wheel_name)."""
+    from contact.errors import ProfileError
+    from contact.profiles import parse_wheel_name
+
+    try:
+        parse_wheel_name(value)
+    except ProfileError as exc:
+        raise ValueError(str(exc)) from None
+    return value.strip().upper()
+
+
+def _is_profile_file_name(value: str) -> bool:
+    return Path(value).suffix.lower() in _WHEEL_FILE_SUFFIXES
+
+
+_STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True,
+                     validate_default=False)
+
+
+# =============================================================================================
+# file schema
+# =============================================================================================
+class VehicleSection(BaseModel):
+    """``[vehicle]``: Sgnss wagon on Y25 bogies — load state and primary springs (per spring set)."""
+
+    model_config = _STRICT
+
+    load: Literal["tare", "laden"] = Field(
+        description="Load state of the wagon, 'tare' or 'laden'. REQUIRED, no default (brief T10: "
+                    "make the load case explicit). → case.vehicle.load")
+    k_outer_kN_per_m: float = Field(
+        498.0, ge=100.0, le=1200.0,
+        description="Vertical stiffness of the OUTER coil spring of one primary spring set "
+                    "(16 sets per wagon) [kN/m], in [100, 1200]. Default 498 (paper Table 1). "
+                    "→ case.vehicle.k_outer [N/m]")
+    k_inner_kN_per_m: float | None = Field(
+        None, ge=0.0,
+        description="Vertical stiffness of the INNER coil spring of one spring set [kN/m], >= 0. "
+                    "Default 1306 − k_outer (paper §4.1 design constraint k_co + k_ci = 1306 kN/m). "
+                    "k_outer + k_inner must stay <= 2000. → case.vehicle.k_inner [N/m]")
+    primary: dict[str, float] = Field(
+        default_factory=dict,
+        description="[vehicle.primary]: optional overrides of wagon_model.parameters.PrimarySuspension "
+                    "fields (only its field names; values are numbers in SI: N/m, m, rad, m/s, -), "
+                    "passed through to the model; k_outer/k_inner/k_total are set by the keys above. "
+                    "Default: none. → case.vehicle.primary_overrides (dict)")
+    wagon: dict[str, int | float] = Field(
+        default_factory=dict,
+        description="[vehicle.wagon]: optional overrides of scalar wagon_model.parameters.SgnssWagon "
+                    "fields (e.g. pivot_distance [m], wheel_diameter [m], secondary_damping [N s/m], "
+                    "n_spring_sets [-]; values in SI). Not here: load_state (vehicle.load), "
+                    "wheel_rail_friction (contact.mu), back_to_back (track.flange_back_mm). "
+                    "Default: none. → case.vehicle.wagon_overrides (dict)")
+
+    @field_validator("primary")
+    @classmethod
+    def _primary_names(cls, value: dict[str, float]) -> dict[str, float]:
+        from wagon_model.parameters import PrimarySuspension
+
+        names = [f.name for f in dataclasses.fields(PrimarySuspension)]
+        for key in value:
+            if key in _PRIMARY_RESERVED:
+                raise _KeyedError(key, f"set it in [vehicle] as {_PRIMARY_RESERVED[key]}")
+            if key not in names:
+                raise _KeyedError(key, _unknown_reason(key, [n for n in names if n not in _PRIMARY_RESERVED],
+                                                       "PrimarySuspension field"))
+        return value
+
+    @field_validator("wagon")
+    @classmethod
+    def _wagon_names(cls, value: dict[str, int | float]) -> dict[str, int | float]:
+        allowed = _wagon_scalar_fields()
+        for key in value:
+            if key in _WAGON_RESERVED:
+                raise _KeyedError(key, f"set it as {_WAGON_RESERVED[key]}")
+            if key not in allowed:
+                raise _KeyedError(key, _unknown_reason(key, allowed, "SgnssWagon scalar field"))
+        return value
+
+    @model_validator(mode="after")
+    def _check_springs(self) -> "VehicleSection":
+        k_inner = self.k_inner_resolved
+        total = self.k_outer_kN_per_m + k_inner
+        if total > K_SUM_MAX_KN_PER_M:
+            key = "k_inner_kN_per_m" if self.k_inner_kN_per_m is not None else "k_outer_kN_per_m"
+            raise _KeyedError(key, f"k_outer + k_inner must be <= {K_SUM_MAX_KN_PER_M:g} kN/m, got "
+                                   f"{self.k_outer_kN_per_m:g} + {k_inner:g} = {total:g}")
+        # let the model's own parameter checks run now, before any simulation
+        from wagon_model.errors import ParameterError
+        from wagon_model.parameters import LoadState, PrimarySuspension, SgnssWagon
+
+        try:
+            primary = PrimarySuspension(k_outer=self.k_outer_kN_per_m * 1e3, k_inner=k_inner * 1e3,
+                                        **self.primary)
+        except ParameterError as exc:
+            raise _KeyedError(_parameter_key(exc, "primary", self.primary, "k_outer_kN_per_m"),
+                              exc.reason) from None
+        try:
+            SgnssWagon(load_state=LoadState(self.load), primary=primary, **self.wagon)
+        except ParameterError as exc:
+            raise _KeyedError(_parameter_key(exc, "wagon", self.wagon, "wagon"), exc.reason) from None
+        return self
+
+    @property
+    def k_inner_resolved(self) -> float:
+        """k_inner [kN/m]: the given value or 1306 − k_outer."""
+        if self.k_inner_kN_per_m is not None:
+            return self.k_inner_kN_per_m
+        return K_TOTAL_KN_PER_M - self.k_outer_kN_per_m
+
+
+def _parameter_key(exc, table: str, given: dict, fallback: str) -> str:
+    """Key path of a wagon_model ParameterError: the overridden field if it is one, else fallback."""
+    name = (exc.field or "").rsplit(".", 1)[-1]
+    if name in given:
+        return f"{table}.{name}"
+    if name == "k_inner":
+        return "k_inner_kN_per_m"
+    return fallback
+
+
+def _wagon_scalar_fields() -> list[str]:
+    from wagon_model.parameters import SgnssWagon
+
+    out = []
+    for f in dataclasses.fields(SgnssWagon):
+        if f.name in _WAGON_RESERVED:
+            continue
+        if f.default is not dataclasses.MISSING and isinstance(f.default, (int, float)) \
+                and not isinstance(f.default, bool):
+            out.append(f.name)
+    return out
+
+
+class WheelSection(BaseModel):
+    """``[wheel]``: the wheel profile of all wheels (give at most one of profile, a, file)."""
+
+    model_config = _STRICT
+
+    profile: str | None = Field(
+        None,
+        description="Wheel profile name: 'S1002' or a scaled 'S1002Axxx' (xxx = 100·a, a in "
+                    "[0.90, 1.10]), validated by contact.profiles.parse_wheel_name. Default 'S1002' "
+                    "when none of profile / a / file is given. → case.wheel.profile, case.wheel.a")
+    a: float | None = Field(
+        None, ge=0.90, le=1.10,
+        description="Profile factor a of the scaled S1002 family [-], in [0.90, 1.10] (1.0 = S1002); "
+                    "alternative to profile. Default: from the profile name. → case.wheel.a")
+    file: str | None = Field(
+        None,
+        description="Measured wheel profile file (.prw SIMPACK or two-column .csv, mm), relative to "
+                    "the case file's folder; alternative to profile / a. Default: none. "
+                    "→ case.wheel.file (absolute Path)")
+    per_wheel: dict[str, str] = Field(
+        default_factory=dict,
+        description="[wheel.per_wheel]: optional per-wheel profiles, wheel name ('1L' … '4R'; "
+                    "wheelset 1 leads in the forward direction, L/R = left/right) → profile name "
+                    "('S1002A103') or profile file (.prw/.csv, relative to the case file). Wheels not "
+                    "listed use the profile above. Default: none. → case.wheel.per_wheel "
+                    "(name → canonical profile name or absolute file path)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_profile(cls, data: Any) -> Any:
+        if isinstance(data, dict) and all(data.get(k) is None for k in ("profile", "a", "file")):
+            data = {**data, "profile": "S1002"}
+        return data
+
+    @field_validator("profile")
+    @classmethod
+    def _profile_name(cls, value: str | None) -> str | None:
+        return None if value is None else _wheel_name(value)
+
+    @field_validator("file")
+    @classmethod
+    def _file(cls, value: str | None, info: ValidationInfo) -> str | None:
+        return None if value is None else _resolve_file(value, info, _WHEEL_FILE_SUFFIXES)
+
+    @field_validator("per_wheel")
+    @classmethod
+    def _per_wheel(cls, value: dict[str, str], info: ValidationInfo) -> dict[str, str]:
+        out = {}
+        for wheel, spec in value.items():
+            if wheel not in WHEEL_POSITIONS:
+                raise _KeyedError(wheel, _unknown_reason(wheel, list(WHEEL_POSITIONS), "wheel name"))
+            try:
+                if _is_profile_file_name(spec):
+                    out[wheel] = _resolve_file(spec, info, _WHEEL_FILE_SUFFIXES)
+                else:
+                    out[wheel] = _wheel_name(spec)
+            except ValueError as exc:
+                raise _KeyedError(wheel, f"{exc} (give a profile name or a .prw/.csv file)") from None
+        return out
+
+    @model_validator(mode="after")
+    def _one_source(self) -> "WheelSection":
+        given = [k for k in ("profile", "a", "file") if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise _KeyedError(given[1], f"give only one of wheel.profile, wheel.a, wheel.file "
+                                        f"(got {' and '.join(given)})")
+        return self
+
+
+class RailSection(BaseModel):
+    """``[rail]``: the rail profile and its inclination."""
+
+    model_config = _STRICT
+
+    profile: Literal["60E1", "UIC60", "60E2"] = Field(
+        "60E1",
+        description="Rail profile name: '60E1', 'UIC60' (= 60E1) or '60E2' (60E1 head geometry is "
+                    "used). Default '60E1'. → case.rail.profile")
+    inclination: str = Field(
+        "1:40",
+        description="Rail inclination as text: '1:40', '1/20' or 'inf' (vertical), validated by "
+                    "contact.profiles.parse_inclination; not steeper than 1:10 (as the line files). Default '1:40'. → case.rail.inclination (str), "
+                    "case.rail.inclination_rad [rad]")
+    file: str | None = Field(
+        None,
+        description="Measured rail profile file (.prr SIMPACK or two-column .csv/.txt/.dat, mm), "
+                    "relative to the case file's folder; replaces the named profile. Default: none. "
+                    "→ case.rail.file (absolute Path)")
+
+    @field_validator("inclination")
+    @classmethod
+    def _inclination(cls, value: str) -> str:
+        from contact.errors import ProfileError
+        from contact.profiles import parse_inclination
+
+        try:
+            angle = parse_inclination(value)
+        except (ProfileError, ValueError) as exc:
+            raise ValueError(str(exc)) from None
+        if angle > math.atan(0.1) + 1e-12:
+            raise ValueError(f"rail inclination '{value}' is steeper than 1:10")
+        return value
+
+    @field_validator("file")
+    @classmethod
+    def _file(cls, value: str | None, info: ValidationInfo) -> str | None:
+        return None if value is None else _resolve_file(value, info, _RAIL_FILE_SUFFIXES)
+
+
+class LineSection(BaseModel):
+    """``[line]``: the line file and the stretch of it that is run."""
+
+    model_config = _STRICT
+
+    file: str = Field(
+        description="Line file (cases/lines format, see cases/lines/README.md), relative to the case "
+                    "file's folder. REQUIRED. → case.line.file (absolute Path)")
+    stretch_km: list[float] | None = Field(
+        None, min_length=2, max_length=2,
+        description="Stretch [s0, s1] of the line to run, chainage in km, 0 <= s0 < s1 (s1 must not "
+                    "exceed the line length; checked by the runner when the line is loaded). "
+                    "Default: the whole line. → case.line.stretch (s0, s1) [m] or None")
+    direction: Literal["forward", "reverse"] = Field(
+        "forward",
+        description="Running direction: 'forward' = increasing chainage, 'reverse' = from the end of "
+                    "the stretch back to its start. Default 'forward'. → case.line.direction")
+    v_stop_kmh: float = Field(
+        10.0, gt=0.0, le=60.0,
+        description="Speed kept at stop and reversal markers of the line [km/h], in (0, 60] "
+                    "(the dynamics needs v > 0); passed to cases.line.load_line(v_stop_kmh=...). "
+                    "Default 10. → case.line.v_stop [m/s]")
+
+    @field_validator("file")
+    @classmethod
+    def _file(cls, value: str, info: ValidationInfo) -> str:
+        return _resolve_file(value, info)
+
+    @field_validator("stretch_km")
+    @classmethod
+    def _stretch(cls, value: list[float] | None) -> list[float] | None:
+        if value is not None:
+            s0, s1 = value
+            if not 0.0 <= s0 < s1:
+                raise ValueError(f"need 0 <= s0 < s1 [km], got [{s0:g}, {s1:g}]")
+        return value
+
+
+class TrackSection(BaseModel):
+    """``[track]``: irregularity, track model and nominal gauge geometry."""
+
+    model_config = _STRICT
+
+    irregularity: Literal["none", "low", "high"] = Field(
+        "low",
+        description="Track irregularity level: 'none', 'low' or 'high' (wagon_model.irregularities). "
+                    "Default 'low'. → case.track.irregularity")
+    seed: int = Field(
+        1, ge=0,
+        description="Random seed of the irregularity realisation [-], int >= 0. Default 1. "
+                    "→ case.track.seed")
+    model: Literal["rigid", "discrete"] = Field(
+        "rigid",
+        description="Track model: 'rigid' or 'discrete' (one 3-DOF sleeper under each wheelset, "
+                    "paper §2.2). Default 'rigid'. → case.track.model")
+    gauge_mm: float = Field(
+        1435.0, ge=1400.0, le=1470.0,
+        description="Nominal track gauge on straight track [mm], in [1400, 1470] (curves widen it by "
+                    "paper Eq. 1). Default 1435. → case.track.gauge [m]")
+    flange_back_mm: float = Field(
+        1360.0, ge=1340.0, le=1380.0,
+        description="Wheelset flange-back (back-to-back) spacing [mm], in [1340, 1380]. Default 1360 "
+                    "(paper Table 2). → case.track.flange_back [m]")
+
+
+class ContactSection(BaseModel):
+    """``[contact]``: wheel–rail friction and the tangential contact model."""
+
+    model_config = _STRICT
+
+    mu: float = Field(
+        0.35, gt=0.0, le=1.0,
+        description="Wheel–rail friction coefficient [-], in (0, 1]. Default 0.35 (paper). "
+                    "→ case.contact.mu")
+    fastrip_grid: list[Annotated[int, Field(ge=5, le=200)]] = Field(
+        default_factory=lambda: [50, 50], min_length=2, max_length=2,
+        description="Discretisation [nx, ny] of the contact patch for FaStrip/FASTSIM (strips × "
+                    "elements), ints in [5, 200]. Default [50, 50]. → case.contact.grid (nx, ny)")
+    creep_law: Literal["fastrip-table"] = Field(
+        "fastrip-table",
+        description="Creep-force law in the dynamics: 'fastrip-table' (precomputed FaStrip table; the "
+                    "only value for now). Default 'fastrip-table'. → case.contact.creep_law")
+    method: Literal["fastrip", "fastsim"] = Field(
+        "fastrip",
+        description="Tangential-contact method of the wear post-processing: 'fastrip' or 'fastsim'. "
+                    "Default 'fastrip'. → case.contact.method")
+
+
+class WearSection(BaseModel):
+    """``[wear]``: wear law, profile update and the mileage represented."""
+
+    model_config = _STRICT
+
+    law: Literal["usfd", "usfd-continuous", "archard"] = Field(
+        "usfd",
+        description="Wear law: 'usfd' (USFD T-gamma bands), 'usfd-continuous' or 'archard'. "
+                    "Default 'usfd'. → case.wear.law")
+    step_mm: float = Field(
+        0.01, gt=0.0, le=0.1,
+        description="Maximum wear depth per profile-update step [mm], in (0, 0.1]. Default 0.01. "
+                    "→ case.wear.step [m]")
+    smoothing_fraction: float = Field(
+        0.05, gt=0.0, le=0.5,
+        description="Width of the wear-depth smoothing window as a fraction of the profile width [-], "
+                    "in (0, 0.5]. Default 0.05. → case.wear.smoothing_fraction")
+    mileage_km: float | None = Field(
+        None, gt=0.0,
+        description="Total running distance the wear represents [km], > 0. Give at most one of "
+                    "mileage_km / trips. Default: one trip over the stretch. → case.wear.mileage [m] "
+                    "or None")
+    trips: int | None = Field(
+        None, ge=1,
+        description="Number of trips over the stretch [-], int >= 1 (mileage = trips × stretch length, "
+                    "× 2 with round_trip). Give at most one of mileage_km / trips. Default: None "
+                    "(= one trip when mileage_km is not given either). → case.wear.trips or None")
+    round_trip: bool = Field(
+        False,
+        description="If true, a trip is out and back: the stretch is run in its direction and then "
+                    "back in the opposite one (wagon turned, as the lime trains). Default false. "
+                    "→ case.wear.round_trip")
+
+    @model_validator(mode="after")
+    def _one_mileage(self) -> "WearSection":
+        if self.mileage_km is not None and self.trips is not None:
+            raise _KeyedError("trips", "give at most one of wear.mileage_km and wear.trips")
+        return self
+
+
+class SolverSection(BaseModel):
+    """``[solver]``: the implicit time integrator of the dynamics."""
+
+    model_config = _STRICT
+
+    step_s: float = Field(
+        0.005, ge=1e-4, le=1e-2,
+        description="Time step of the implicit (generalized-alpha) integrator [s], in [1e-4, 1e-2]. "
+                    "Default 0.005. → case.solver.step [s]")
+    spectral_radius: float = Field(
+        0.7, ge=0.5, le=1.0,
+        description="Spectral radius at infinity of the generalized-alpha integrator [-], in [0.5, 1] "
+                    "(1 = no numerical damping). Default 0.7. → case.solver.spectral_radius")
+
+
+class OutputSection(BaseModel):
+    """``[output]``: where and what to write."""
+
+    model_config = _STRICT
+
+    folder: str = Field(
+        "out",
+        description="Result folder. A relative folder is relative to the CURRENT DIRECTORY at run "
+                    "time, NOT to the case file's folder. Default 'out'. → case.output.folder (Path, "
+                    "as given)")
+    sample_every_m: float = Field(
+        0.1, gt=0.0, le=5.0,
+        description="Distance between recorded contact samples along the track [m], in (0, 5]. "
+                    "Default 0.1. → case.output.sample_every [m]")
+    thin_samples: int = Field(
+        10, ge=1,
+        description="Keep every n-th contact sample of the last iteration in the result file [-], "
+                    "int >= 1. Default 10. → case.output.thin_samples")
+    figures: bool = Field(
+        True, description="Write the figures (PNG) beside the result file. Default true. "
+                          "→ case.output.figures")
+
+    @field_validator("folder")
+    @classmethod
+    def _folder(cls, value: str) -> str:
+        if not value.strip():
+            raise ValueError("empty folder name")
+        return value
+
+
+class CaseFile(BaseModel):
+    """A whole case file (tables ``[vehicle]`` and ``[line]`` are required, the rest optional)."""
+
+    model_config = _STRICT
+
+    vehicle: VehicleSection = Field(description="[vehicle] table (required: vehicle.load)")
+    wheel: WheelSection = Field(default_factory=WheelSection, description="[wheel] table")
+    rail: RailSection = Field(default_factory=RailSection, description="[rail] table")
+    line: LineSection = Field(description="[line] table (required: line.file)")
+    track: TrackSection = Field(default_factory=TrackSection, description="[track] table")
+    contact: ContactSection = Field(default_factory=ContactSection, description="[contact] table")
+    wear: WearSection = Field(default_factory=WearSection, description="[wear] table")
+    solver: SolverSection = Field(default_factory=SolverSection, description="[solver] table")
+    output: OutputSection = Field(default_factory=OutputSection, description="[output] table")
+
+
+# =============================================================================================
+# run object (SI)
+# =============================================================================================
+@dataclass(frozen=True)
+class VehicleCase:
+    """Vehicle of the run (SI)."""
+
+    load: str                                   #: 'tare' | 'laden'
+    k_outer: float                              #: outer spring stiffness per spring set [N/m]
+    k_inner: float                              #: inner spring stiffness per spring set [N/m]
+    primary_overrides: dict = field(default_factory=dict, hash=False)  #: PrimarySuspension field → SI value
+    wagon_overrides: dict = field(default_factory=dict, hash=False)    #: SgnssWagon field → SI value
+
+
+@dataclass(frozen=True)
+class WheelCase:
+    """Wheel profile(s). Runner rule: ``file`` if set, else ``s1002_scaled(a)``; then ``per_wheel``."""
+
+    profile: str | None     #: canonical name ('S1002', 'S1002A103'); None for a file or a non-integer 100·a
+    a: float | None         #: profile factor [-] (from the name when a name is given); None for a file
+    file: Path | None       #: absolute path of the wheel profile file, or None
+    per_wheel: dict = field(default_factory=dict, hash=False)  #: '1L'…'4R' → profile name or absolute file path
+
+
+@dataclass(frozen=True)
+class RailCase:
+    """Rail profile (SI)."""
+
+    profile: str            #: '60E1' | 'UIC60' | '60E2'
+    inclination: str        #: as written, e.g. '1:40'
+    inclination_rad: float  #: inclination angle [rad]
+    file: Path | None       #: absolute path of a measured rail profile, or None
+
+
+@dataclass(frozen=True)
+class LineCase:
+    """Line and stretch (SI)."""
+
+    file: Path                                  #: absolute path of the line file
+    stretch: tuple[float, float] | None         #: (s0, s1) chainage [m], or None = whole line
+    direction: str                              #: 'forward' | 'reverse'
+    v_stop: float = 10.0 / 3.6                  #: speed at stop / reversal markers [m/s]
+
+
+@dataclass(frozen=True)
+class TrackCase:
+    """Track (SI)."""
+
+    irregularity: str       #: 'none' | 'low' | 'high'
+    seed: int               #: irregularity seed
+    model: str              #: 'rigid' | 'discrete'
+    gauge: float            #: nominal gauge [m]
+    flange_back: float      #: wheelset flange-back spacing [m]
+
+
+@dataclass(frozen=True)
+class ContactCase:
+    """Contact model (SI)."""
+
+    mu: float                   #: friction coefficient [-]
+    grid: tuple[int, int]       #: FaStrip/FASTSIM discretisation (nx, ny)
+    creep_law: str              #: 'fastrip-table'
+    method: str                 #: 'fastrip' | 'fastsim'
+
+
+@dataclass(frozen=True)
+class WearCase:
+    """Wear model (SI)."""
+
+    law: str                    #: 'usfd' | 'usfd-continuous' | 'archard'
+    step: float                 #: max wear depth per update step [m]
+    smoothing_fraction: float   #: smoothing window / profile width [-]
+    mileage: float | None       #: total distance [m], or None (then trips, or one trip)
+    trips: int | None           #: number of trips, or None
+    round_trip: bool            #: a trip is out and back
+
+
+@dataclass(frozen=True)
+class SolverCase:
+    """Time integrator (SI)."""
+
+    step: float                 #: time step [s]
+    spectral_radius: float      #: generalized-alpha rho_inf [-]
+
+
+@dataclass(frozen=True)
+class OutputCase:
+    """Output (SI)."""
+
+    folder: Path                #: result folder, as given (relative to the cwd at run time)
+    sample_every: float         #: contact-sample spacing along the track [m]
+    thin_samples: int           #: keep every n-th sample of the last iteration
+    figures: bool               #: write figures
+
+
+@dataclass(frozen=True)
+class Case:
+    """One validated run, SI units. Build with :func:`load_case` / :func:`parse_case`.
+
+    ``name`` is the case file's stem, ``source`` its path string. ``raw`` is the validated file
+    schema (:class:`CaseFile`, file units, absolute paths) used by :meth:`with_overrides` and
+    :meth:`to_toml`; it is not part of equality.
+    """
+
+    name: str
+    source: str
+    vehicle: VehicleCase
+    wheel: WheelCase
+    rail: RailCase
+    line: LineCase
+    track: TrackCase
+    contact: ContactCase
+    wear: WearCase
+    solver: SolverCase
+    output: OutputCase
+    raw: CaseFile = field(repr=False, compare=False, hash=False)
+    base_dir: str = field(default="", repr=False, compare=False)
+
+    # ---- construction ------------------------------------------------------------------
+    @classmethod
+    def _from_raw(cls, raw: CaseFile, source: str, base_dir: Path) -> "Case":
+        from contact.profiles import parse_inclination, parse_wheel_name
+
+        v, w, r, ln = raw.vehicle, raw.wheel, raw.rail, raw.line
+        t, c, we, so, o = raw.track, raw.contact, raw.wear, raw.solver, raw.output
+        if w.file is not None:
+            profile, a = None, None
+        elif w.profile is not None:
+            profile, a = w.profile, parse_wheel_name(w.profile)
+        else:
+            a = float(w.a)
+            pct = round(a * 100.0)
+            profile = (("S1002" if pct == 100 else f"S1002A{pct:03d}")
+                       if abs(a * 100.0 - pct) < 1e-9 else None)
+        return cls(
+            name=Path(source).stem,
+            source=str(source),
+            vehicle=VehicleCase(load=v.load, k_outer=v.k_outer_kN_per_m * 1e3,
+                                k_inner=v.k_inner_resolved * 1e3,
+                                primary_overrides=dict(v.primary), wagon_overrides=dict(v.wagon)),
+            wheel=WheelCase(profile=profile, a=a, file=Path(w.file) if w.file else None,
+                            per_wheel=dict(w.per_wheel)),
+            rail=RailCase(profile=r.profile, inclination=r.inclination,
+                          inclination_rad=float(parse_inclination(r.inclination)),
+                          file=Path(r.file) if r.file else None),
+            line=LineCase(file=Path(ln.file),
+                          stretch=(None if ln.stretch_km is None
+                                   else (ln.stretch_km[0] * 1e3, ln.stretch_km[1] * 1e3)),
+                          direction=ln.direction, v_stop=ln.v_stop_kmh / 3.6),
+            track=TrackCase(irregularity=t.irregularity, seed=t.seed, model=t.model,
+                            gauge=t.gauge_mm * 1e-3, flange_back=t.flange_back_mm * 1e-3),
+            contact=ContactCase(mu=c.mu, grid=(c.fastrip_grid[0], c.fastrip_grid[1]),
+                                creep_law=c.creep_law, method=c.method),
+            wear=WearCase(law=we.law, step=we.step_mm * 1e-3, smoothing_fraction=we.smoothing_fraction,
+                          mileage=None if we.mileage_km is None else we.mileage_km * 1e3,
+                          trips=we.trips, round_trip=we.round_trip),
+            solver=SolverCase(step=so.step_s, spectral_radius=so.spectral_radius),
+            output=OutputCase(folder=Path(o.folder), sample_every=o.sample_every_m,
+                              thin_samples=o.thin_samples, figures=o.figures),
+            raw=raw,
+            base_dir=str(base_dir),
+        )
+
+    # ---- sweeps ------------------------------------------------------------------------
+    def with_overrides(self, dotted: dict) -> "Case":
+        """Copy with keys set by dotted FILE key path, re-validated (the sweep runner uses this).
+
+        ``{"vehicle.k_outer_kN_per_m": 600, "wheel.a": 1.03, "wear.trips": 3}`` — paths and units
+        are those of the case file. A value ``None`` removes the key (back to its default). Setting
+        one of the exclusive keys wheel.profile / wheel.a / wheel.file (or wear.mileage_km /
+        wear.trips) drops the others of its group. Relative paths resolve against the case file's
+        folder. Raises :class:`ConfigError` (key path of the override, "(override)" in the reason).
+        """
+        data = _dump(self.raw)
+        for path, value in dotted.items():
+            keys = str(path).split(".")
+            if not all(keys):
+                raise ConfigError(self.source, str(path), "bad key path (override)")
+            node = data
+            for i, k in enumerate(keys[:-1]):
+                nxt = node.get(k)
+                if nxt is None:
+                    nxt = node[k] = {}
+                if not isinstance(nxt, dict):
+                    raise ConfigError(self.source, str(path),
+                                      f"{'.'.join(keys[:i + 1])} is not a table (override)")
+                node = nxt
+            leaf = keys[-1]
+            for table, group in _EXCLUSIVE:
+                if len(keys) == 2 and keys[0] == table and leaf in group and value is not None:
+                    for other in group:
+                        if other != leaf:
+                            node.pop(other, None)
+            if value is None:
+                node.pop(leaf, None)
+            else:
+                node[leaf] = list(value) if isinstance(value, tuple) else value
+        return _validate(data, self.source, Path(self.base_dir or Path.cwd()),
+                         overridden={str(p) for p in dotted})
+
+    # ---- echo --------------------------------------------------------------------------
+    def to_toml(self) -> str:
+        """The case as TOML (file keys and units, every value incl. defaults, absolute paths).
+
+        ``parse_case(case.to_toml(), source=case.source) == case``.
+        """
+        data = _dump(self.raw)
+        lines = [f"# railwear case '{self.name}' (from {self.source}); file units, absolute paths",
+                 "# output.folder is relative to the current directory at run time"]
+        for table in CaseFile.model_fields:
+            _emit_table(lines, table, data.get(table, {}))
+        return "\n".join(lines) + "\n"
+
+
+# =============================================================================================
+# loading / validation
+# =============================================================================================
+def load_case(path) -> Case:
+    """Read and validate a TOML case file; raises :class:`ConfigError` (one line)."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(path, "(file)", "no such case file") from None
+    except OSError as exc:
+        raise ConfigError(path, "(file)", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(path, "(file)", f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    return parse_case(text, source=str(path), base_dir=path.resolve().parent)
+
+
+def parse_case(text: str, source: str = "<string>", base_dir=None) -> Case:
+    """Validate the TOML ``text`` of a case; relative paths resolve against ``base_dir`` (default:
+    the current directory). ``source`` names the case in errors and gives ``case.name``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(source, "(syntax)", f"invalid TOML: {exc}") from None
+    base = Path(base_dir).resolve() if base_dir is not None else Path.cwd()
+    return _validate(data, source, base)
+
+
+def _validate(data: dict, source: str, base_dir: Path, overridden: set[str] = frozenset()) -> Case:
+    try:
+        raw = CaseFile.model_validate(data, context={"base_dir": base_dir})
+    except ValidationError as exc:
+        key, reason = _first_error(exc)
+        if overridden and any(key == p or key.startswith(p + ".") or p.startswith(key + ".")
+                              for p in overridden):
+            reason += " (override)"
+        raise ConfigError(source, key, reason) from None
+    return Case._from_raw(raw, source, base_dir)
+
+
+# =============================================================================================
+# error formatting
+# =============================================================================================
+def _unknown_reason(key: str, allowed, what: str = "key") -> str:
+    allowed = list(allowed)
+    close = difflib.get_close_matches(key, allowed, n=1)
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    return f"unknown {what} ({hint}allowed: {', '.join(allowed)})"
+
+
+def _model_at(loc) -> type[BaseModel] | None:
+    """The schema model that holds the last element of ``loc``."""
+    model: type[BaseModel] | None = CaseFile
+    for part in loc[:-1]:
+        if model is None or not isinstance(part, str) or part not in model.model_fields:
+            return None
+        ann = model.model_fields[part].annotation
+        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return model
+
+
+def _fmt_loc(loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _fmt_value(value) -> str:
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _first_error(exc: ValidationError) -> tuple[str, str]:
+    err = exc.errors(include_url=False)[0]
+    loc = tuple(err.get("loc", ()))
+    typ = err.get("type", "")
+    ctx = err.get("ctx") or {}
+    cause = ctx.get("error")
+    if isinstance(cause, _KeyedError):
+        return _fmt_loc(loc + tuple(cause.key.split("."))), cause.reason
+    msg = str(err.get("msg", "invalid value"))
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if typ == "extra_forbidden":
+        model = _model_at(loc)
+        allowed = list(model.model_fields) if model is not None else []
+        key = str(loc[-1]) if loc else ""
+        return _fmt_loc(loc), (_unknown_reason(key, allowed) if allowed else "unknown key")
+    if typ == "missing":
+        model = _model_at(loc)
+        fld = model.model_fields.get(str(loc[-1])) if model is not None and loc else None
+        ann = getattr(fld, "annotation", None)
+        is_table = isinstance(ann, type) and issubclass(ann, BaseModel)
+        return _fmt_loc(loc), "required table is missing" if is_table else "required key is missing"
+    if typ == "model_type":
+        return _fmt_loc(loc), f"must be a table, got {_fmt_value(err.get('input'))}"
+    if typ in ("value_error", "assertion_error"):
+        return _fmt_loc(loc), msg
+    if typ == "dict_type":
+        return _fmt_loc(loc), f"must be a table, got {_fmt_value(err.get('input'))}"
+    if typ == "list_type":
+        return _fmt_loc(loc), f"must be an array, got {_fmt_value(err.get('input'))}"
+    if typ in ("too_short", "too_long"):
+        n = ctx.get("min_length") if typ == "too_short" else ctx.get("max_length")
+        return _fmt_loc(loc), (f"must be an array of {'at least' if typ == 'too_short' else 'at most'} "
+                               f"{n} values, got {ctx.get('actual_length')}")
+    msg = msg.replace("Input should be", "must be")
+    return _fmt_loc(loc), f"{msg}, got {_fmt_value(err.get('input'))}"
+
+
+# =============================================================================================
+# TOML writing (small: the schema only has scalars, arrays of scalars and nested tables)
+# =============================================================================================
+def _dump(raw: CaseFile) -> dict:
+    """Plain nested dict of the validated schema, ``None`` values dropped."""
+    def clean(obj):
+        if isinstance(obj, dict):
+            return {k: clean(v) for k, v in obj.items() if v is not None}
+        if isinstance(obj, (list, tuple)):
+            return [clean(v) for v in obj]
+        return obj
+    return clean(raw.model_dump(mode="python"))
+
+
+def _toml_key(key: str) -> str:
+    if key and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in key):
+        return key
+    return json.dumps(key, ensure_ascii=False)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"cannot write non-finite float {value!r}")
+        text = repr(value)
+        return text if any(ch in text for ch in ".en") else text + ".0"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def _emit_table(lines: list[str], name: str, table: dict) -> None:
+    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    subs = {k: v for k, v in table.items() if isinstance(v, dict)}
+    lines.append("")
+    lines.append(f"[{name}]")
+    for k, v in scalars.items():
+        lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+    for k, v in subs.items():
+        if v:
+            _emit_table(lines, f"{name}.{_toml_key(k)}", v)
