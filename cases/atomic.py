@@ -17,6 +17,9 @@ def atomic_output(path, suffix: str | None = None):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix or path.suffix, dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)          # an ordinary file, not mkstemp's private 0600
     try:
         yield Path(tmp)
         os.replace(tmp, path)

@@ -427,6 +427,18 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
 
 
 @njit(cache=True)
+def node_pose(q, qt, qref, i, p, v, wl):
+    """Position p, velocity v, local angular velocity wl of node i (6-coordinate blocks of q, q̇
+    plus reference); returns its rotation matrix."""
+    o = 6 * i
+    for j in range(3):
+        p[j] = qref[o + j] + q[o + j]
+        v[j] = qt[o + j]
+        wl[j] = qt[o + 3 + j]
+    return rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+
+
+@njit(cache=True)
 def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f, rec, status):
     """Forces on ``n_ws`` wheelset nodes; ``q``/``qt``/``f`` are the concatenated 6-coordinate
     blocks of the nodes (``qref`` their reference coordinates); ``fields[i]``/``rigid[i]`` the
@@ -441,11 +453,7 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
     zr = np.empty(2)
     for i in range(n_ws):
         o = 6 * i
-        for j in range(3):
-            p[j] = qref[o + j] + q[o + j]
-            v[j] = qt[o + j]
-            wl[j] = qt[o + 3 + j]
-        R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        R = node_pose(q, qt, qref, i, p, v, wl)
         s, st = wheelset_forces(p, R, v, wl, s_state[i], trk, s0, ds, fields[i], rigid[i], ty0, tdy,
                                 par, ct, fo, rec[i], buf, vals, zr)
         s_state[i] = s
@@ -493,11 +501,7 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
     ww = np.empty(3)
     for i in range(n_ws):
         o = 6 * i
-        for j in range(3):
-            p[j] = qref[o + j] + q[o + j]
-            v[j] = qt[o + j]
-            wl[j] = qt[o + 3 + j]
-        R = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        R = node_pose(q, qt, qref, i, p, v, wl)
         sg = s_state[i]
         wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec,
                         buf, vals, zr)
