@@ -24,7 +24,7 @@ from wagon_model.parameters import LoadState, SgnssWagon
 from wagon_model.suspension import static_deflection
 from wagon_model.suspension_element import (C_A, C_B, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER,
                                             N_CONN_COLS, suspension_forces, suspension_jacobian)
-from wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
+from wagon_model.wheel_rail import (FLANGE_CLIMB_Y, N_REC, R_A, R_B, R_DELTA, R_ETA, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
                                     R_SPIN, R_VALID, R_WHEEL_Y, R_XI, R_YAW, R_YREL, pack_table,
                                     parameters)
 
@@ -322,11 +322,14 @@ class WagonModel:
                     f"wheelset {i + 1} left the contact-table range [{lo * 1e3:.0f}, {hi * 1e3:.0f}] mm "
                     f"at t = {t:.3f} s, s = {self.contact.s_state[i]:.1f} m", f"wheelset {i + 1}")
                 return False
-            for i in range(4):
-                for side in range(2):
-                    if rec[i, side, :, R_VALID].sum() == 0 and state["step"] > 40:
-                        # wheel without contact for the whole step: lift beyond the elastic range
-                        pass
+            climbing = (rec[..., R_VALID] > 0) & (rec[..., R_WHEEL_Y] < FLANGE_CLIMB_Y) & (rec[..., R_N] > 1e3)
+            if climbing.any():
+                i, side, _ = np.argwhere(climbing)[0]
+                wheel = WHEEL_NAMES[2 * i + side]
+                state["error"] = DerailmentError(
+                    f"wheel {wheel} climbs the rail (loaded contact at {rec[i, side, :, R_WHEEL_Y].min() * 1e3:.1f} mm "
+                    f"on the flange) at t = {t:.3f} s, s = {self.contact.s_state[i]:.1f} m", f"wheel {wheel}")
+                return False
             if self.s_drive[0] > self.track_end - 15.0:
                 state["error"] = SimulationError(f"the car body reached the end of the track at "
                                                  f"s = {self.s_drive[0]:.1f} m", "track")

@@ -59,6 +59,10 @@ REC_NAMES = ("valid", "normal_force", "creepage_x", "creepage_y", "spin", "semi_
              "semi_axis_b", "wheel_y", "rail_y", "contact_angle", "fx", "fy", "speed",
              "penetration", "s", "y_rel", "yaw_rel", "force_lateral_track", "force_vertical_track")
 
+#: a loaded contact point this far towards the flange tip [m] (S1002 tip at -55 mm) means the wheel
+#: is climbing the rail: the run stops with a DerailmentError [A]
+FLANGE_CLIMB_Y = -50e-3
+
 #: smallest lateral relative curvature used for Hertz [1/m]: conformal points (B ≤ 0, a worn
 #: wheel hollow matching the rail) are clamped to an ellipse with R_lat ≤ 1 m [A]
 B_MIN = 0.5
@@ -88,9 +92,11 @@ PROMINENCE_FADE = 5e-6
 
 
 def dynamics_table(wheel_left, rail, *, wheel_right=None, gauge=1.435, flange_back=1.360,
-                   nominal_radius=0.46, y_max=15e-3, step=0.05e-3) -> ContactTable:
+                   nominal_radius=0.46, y_max=30e-3, step=0.05e-3) -> ContactTable:
     """The contact table the dynamics uses for one wheelset (rigid, solved roll, gap tolerance
-    :data:`DYNAMICS_GAP_TOLERANCE`)."""
+    :data:`DYNAMICS_GAP_TOLERANCE`). Each wheel reads its own side of the table at its lateral
+    position relative to its own rail, which in a curve with gauge widening (up to 20 mm, paper
+    Eq. 1) differs from the wheelset's by half the widening: hence ±30 mm."""
     from contact.geometry import WheelsetTrack
     wt = WheelsetTrack(wheel_left, rail, right_wheel=wheel_right, gauge=gauge, flange_back=flange_back,
                        nominal_radius=nominal_radius, gap_tolerance=DYNAMICS_GAP_TOLERANCE)
