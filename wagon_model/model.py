@@ -273,8 +273,9 @@ class WagonModel:
         ss.timeIntegration.verboseMode = 0
         return ss
 
-    def run(self, duration: float, sample_every: int = 1, progress=None) -> RunResult:
-        """Simulate ``duration`` [s]; record every ``sample_every``-th step. Raises
+    def run(self, duration: float, sample_every: int = 1, progress=None, stop_at_s: float | None = None) -> RunResult:
+        """Simulate ``duration`` [s] or until the car body passes ``stop_at_s`` [m]; record every
+        ``sample_every``-th step. Raises
         :class:`DerailmentError` / :class:`SimulationError` (with s, t, wheel) on failure; the
         samples up to that point are attached to the exception as ``.result``."""
         exu = self.exu
@@ -288,7 +289,7 @@ class WagonModel:
         WY = np.zeros((n_rec, 4))
         WYAW = np.zeros((n_rec, 4))
         FD = np.zeros(n_rec)
-        state = {"k": 0, "step": 0, "error": None, "t_next": dt_sample}
+        state = {"k": 0, "step": 0, "error": None, "t_next": dt_sample, "done": False}
         lo, hi = self.table_range
         car_node = self.car[0]
         OV = exu.OutputVariableType
@@ -330,7 +331,10 @@ class WagonModel:
                     f"wheel {wheel} climbs the rail (loaded contact at {rec[i, side, :, R_WHEEL_Y].min() * 1e3:.1f} mm "
                     f"on the flange) at t = {t:.3f} s, s = {self.contact.s_state[i]:.1f} m", f"wheel {wheel}")
                 return False
-            if self.s_drive[0] > self.track_end - 15.0:
+            if stop_at_s is not None and self.s_drive[0] >= stop_at_s:
+                state["done"] = True
+                return False
+            if self.s_drive[0] > self.track_end - 9.0:
                 state["error"] = SimulationError(f"the car body reached the end of the track at "
                                                  f"s = {self.s_drive[0]:.1f} m", "track")
                 return False
@@ -345,14 +349,15 @@ class WagonModel:
         try:
             ok = exu.SolveDynamic(self.mbs, ss, solverType=exu.DynamicSolverType.GeneralizedAlpha,
                                   showHints=False, showCausingItems=False)
-        except Exception as exc:  # Exudyn raises on Newton failure
-            state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
+        except Exception as exc:  # Exudyn raises on Newton failure (and when a post-step stop is requested)
+            if not state["done"]:
+                state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
         wall = _time.perf_counter() - t0
         k = state["k"]
         res = RunResult(T[:k], S[:k], V[:k], REC[:k], WY[:k], WYAW[:k], FD[:k], wall,
                         mu=float(self.contact.par[0]))
         err = state["error"]
-        if err is None and not ok:
+        if err is None and not ok and not state["done"]:
             err = SimulationError("solver did not finish (Newton failure)", "solver")
         if err is not None:
             res.status, res.message = "failed", str(err)

@@ -70,6 +70,8 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
     n_every = max(1, int(round(sample_every / (v_mean * step))))
     model = WagonModel(wagon, tables, track_sample, (sp_s, sp_v), irregularities=irregularities,
                        s_start=s_start, mu=mu, step=step)
-    result = model.run(duration, sample_every=n_every, progress=progress)
+    # the duration is an upper bound (the speed controller may run slightly fast or slow): the
+    # run stops when the car body reaches the end of the stretch
+    result = model.run(1.2 * duration + 5.0, sample_every=n_every, progress=progress, stop_at_s=s_end)
     return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
                       result)

@@ -1,0 +1,444 @@
+"""EN 14363 acceptance checks of a case (paper §5): twist test, running stability, track shift force.
+
+Orchestration around :mod:`wagon_model.checks` (formulas, layout, detection): builds the wagon
+and the contact tables from a :class:`cases.config.Case`, runs the Exudyn wagon model for each
+test, and returns plain results (:class:`CheckResult`) that ``railwear check`` prints as a verdict
+table (like the paper's Table 5), writes to HDF5/JSON and plots.
+
+What is implemented (assumptions marked [A]):
+
+* **twist** — test track of :class:`wagon_model.checks.TwistLayout` at 5 km/h, the case's load
+  state (the paper: tare), shims from the standard's formulas (``shims="standard"``) or the
+  paper's numbers (``shims="paper"``), applied as extra static deflection of the primary spring
+  sets; result: wheel lift ΔZ of the curve-outer leading wheel (1R) vs s (limit 5 mm) and its
+  Y/Q (2 m sliding means, limit 1.2).
+* **stability** — deceleration method on straight track without irregularities: the whole
+  vehicle starts laterally offset by ``y0`` at ``v_start`` and decelerates at ``deceleration``;
+  the critical speed is where the limit cycle of the leading wheelset's lateral displacement dies
+  out (:func:`wagon_model.checks.critical_speed_from_deceleration`). Linearised check: hunting
+  frequency of the limit cycle just above the critical speed, its wavelength, and the equivalent
+  conicity implied by the rigid-bogie Klingel formula, beside the EN 15302 conicity of the
+  contact table at the limit-cycle amplitude.
+* **track-shift** — straight track with the case's irregularities (ERRI B176 'low' if the case
+  has 'none') at 132/110/91 km/h; ΣY = Y_L + Y_R per wheelset; rms over sliding 100 m windows
+  advanced by 10 m, window mean removed, no band-pass [A: the standard's band-pass around the
+  instability frequency is available as :func:`wagon_model.checks.bandpass` but not applied, to
+  compare with the paper's unfiltered-looking values]; the maximum over wheelsets and windows
+  against ΣY_rms,lim = ½·α·(10 + 2Q0/3) kN, α = 0.85.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wagon_model import checks as ck
+
+TESTS = ("twist", "stability", "track-shift")
+KMH = 1.0 / 3.6
+
+
+@dataclass
+class CheckResult:
+    """One test: scalar ``values`` (JSON), ``passed`` flag, ``series`` (arrays for HDF5/plots)."""
+
+    test: str
+    values: dict
+    passed: bool | None
+    wall_time: float = 0.0
+    series: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    def as_json(self) -> dict:
+        return {**self.values, "pass": self.passed, "wall_time_s": round(self.wall_time, 2),
+                "notes": list(self.notes)}
+
+
+# ----------------------------------------------------------------------------------------------
+#: lateral range of the contact tables of the checks [m]: in R = 150 m the gauge is widened by
+#: 13.3 mm (paper Eq. 1), flange contact is at y ≈ 7 + 6.7 mm, beyond the default ±15 mm
+TABLE_Y_MAX = 24e-3
+
+
+def _setup(case):
+    from cases.run import rail_profile, wagon, wheel_profiles
+    from wagon_model.wheel_rail import dynamics_table
+
+    wheels = wheel_profiles(case)
+    rail = rail_profile(case)
+    wg = wagon(case)
+    tables = [dynamics_table(wheels[2 * i], rail, wheel_right=wheels[2 * i + 1], gauge=case.track.gauge,
+                             flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius,
+                             y_max=TABLE_Y_MAX)
+              for i in range(4)]
+    return wg, tables
+
+
+def _profile_name(case) -> str:
+    w = case.wheel
+    return w.profile or (f"S1002 a={w.a:g}" if w.a is not None else str(w.file))
+
+
+# ----------------------------------------------------------------------------------------------
+def run_twist(case, layout: ck.TwistLayout = ck.TwistLayout(), shims: str = "standard",
+              speed: float = ck.TWIST_SPEED, past_ramp: float = 10.0, sample_ds: float = 0.1,
+              setup=None) -> CheckResult:
+    """Twist test (see the module doc). Runs until the trailing wheelset is ``past_ramp`` m
+    beyond the end of the twist ramp. ``shims``: 'standard' | 'paper' | 'none'."""
+    from wagon_model.errors import SimulationError
+    from wagon_model.model import WagonModel
+    from wagon_model.wheel_rail import R_FLAT, R_FVERT
+
+    t0 = time.perf_counter()
+    wg, tables = setup or _setup(case)
+    half = wg.pivot_distance / 2 + wg.wheelbase / 2
+    lead_in = half + 12.0
+    track = ck.twist_track(layout, lead_in=lead_in, nominal_gauge=case.track.gauge)
+    sample = track.sample(0.1)
+    s_start = half + 2.0                        # track chainage; layout chainage = s − lead_in
+    s_end = lead_in + layout.ramp_end + half + past_ramp
+    if s_end > track.s_end - 16.0:
+        s_end = track.s_end - 16.0
+    duration = (s_end - s_start) / speed
+    std = ck.twist_shims(wg.wheelbase, wg.pivot_distance, spring_half_spacing=1.0, contact_base=1.5)
+    pap = ck.paper_twist_shims()
+    used = {"standard": std, "paper": pap, "none": None}[shims]
+    model = WagonModel(wg, tables, sample, speed, s_start=s_start, mu=case.contact.mu, step=case.solver.step)
+    if used is not None:
+        ck.apply_shims(model, ck.shim_pattern(used, outer_side=1))
+    every = max(1, int(round(sample_ds / (speed * model.step))))
+    rec = {"t": [], "s": [], "lift": [], "Q": [], "Y": [], "y1": []}
+    count = {"n": 0}
+
+    def progress(t, s):
+        count["n"] += 1
+        if count["n"] % every:
+            return
+        r = model.contact.record  # (4, 2, 3, N_REC)
+        rec["t"].append(t)
+        rec["s"].append(model.contact.s_state[0])   # s of the leading wheelset
+        rec["lift"].append(ck.wheel_lift(model).reshape(8))
+        rec["Q"].append(r[..., R_FVERT].sum(axis=2).reshape(8))
+        rec["Y"].append(r[..., R_FLAT].sum(axis=2).reshape(8))
+
+    status, message = "complete", ""
+    try:
+        model.run(duration, sample_every=max(1, every), progress=progress)
+    except SimulationError as exc:   # incl. DerailmentError: a failed test, results so far kept
+        status, message = "failed", f"{type(exc).__name__}: {exc}"
+    s_trk = np.asarray(rec["s"])
+    s = s_trk - lead_in                          # layout chainage of the leading wheelset
+    lift = np.asarray(rec["lift"]).reshape(-1, 8)
+    Q = np.asarray(rec["Q"]).reshape(-1, 8)
+    Y = np.asarray(rec["Y"]).reshape(-1, 8)
+    yq = ck.y_over_q(Y[:, 1], Q[:, 1], s, side=1, q_min=0.05 * wg.static_wheel_load) if s.size else np.zeros(0)
+    # evaluate where the leading wheelset is on the arc (the paper's Fig. 17 region)
+    on = (s >= layout.lead_straight + layout.transition) if s.size else np.zeros(0, bool)
+    max_lift = float(np.nanmax(lift[on, 1])) if on.any() else math.nan
+    max_lift_all = float(np.nanmax(lift[:, 1])) if s.size else math.nan
+    max_yq = float(np.nanmax(yq)) if np.isfinite(yq).any() else math.nan
+    passed = (status == "complete" and max_lift_all < ck.WHEEL_LIFT_LIMIT and max_yq < ck.Y_OVER_Q_LIMIT)
+    values = {
+        "profile": _profile_name(case), "load": case.vehicle.load, "speed_kmh": speed / KMH,
+        "shims_used": shims,
+        "max_wheel_lift_mm": round(max_lift_all * 1e3, 3),
+        "max_wheel_lift_on_arc_mm": round(max_lift * 1e3, 3),
+        "s_at_max_lift_m": round(float(s[np.nanargmax(lift[:, 1])]), 2) if s.size else math.nan,
+        "wheel_lift_limit_mm": ck.WHEEL_LIFT_LIMIT * 1e3,
+        "max_y_over_q": round(max_yq, 4), "y_over_q_limit": ck.Y_OVER_Q_LIMIT,
+        "min_Q_1R_kN": round(float(np.nanmin(Q[:, 1])) / 1e3, 3) if s.size else math.nan,
+        "Q0_kN": round(wg.static_wheel_load / 1e3, 3),
+        "twist_g0_permille": round(layout.twist * 1e3, 4),
+        "shims_standard": std.as_dict_mm(), "shims_paper": pap.as_dict_mm(),
+        "status": status, "message": message,
+    }
+    notes = ["wheel = curve-outer wheel of the leading wheelset (1R, left-hand curve)",
+             f"ramp +{layout.ramp_u * 1e3:g} → −{layout.ramp_u * 1e3:g} mm at s = {layout.ramp_start:g}…"
+             f"{layout.ramp_end:g} m [A: position in the arc]",
+             "Y/Q: ratio of 2 m sliding means of Y and Q of wheel 1R"]
+    series = {"s": s, "wheel_lift": lift, "Q": Q, "Y": Y, "y_over_q_1R": yq,
+              "superelevation": np.asarray(track.superelevation(s_trk)) if s.size else s}
+    return CheckResult("twist", values, bool(passed), time.perf_counter() - t0, series, notes)
+
+
+# ----------------------------------------------------------------------------------------------
+def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 50.0, deceleration: float = 0.2,
+                  y0: float = 3e-3, hold: float = 50.0, sample_dt: float = 0.02, setup=None,
+                  v_max_kmh: float = 51.0) -> CheckResult:
+    """Deceleration method (see the module doc); ``deceleration`` [m/s²], ``y0`` [m] the
+    initial lateral offset of the whole vehicle, ``hold`` [m] run at ``v_start`` first."""
+    from contact.conicity import equivalent_conicity
+    from wagon_model.errors import SimulationError
+    from wagon_model.model import WagonModel
+    from wagon_model.simulate import travel_time
+    from wagon_model.track import Track, straight
+
+    t0 = time.perf_counter()
+    wg, tables = setup or _setup(case)
+    v0, v1 = v_start_kmh * KMH, v_end_kmh * KMH
+    s_start = 20.0
+    (sp_s, sp_v), dist = ck.deceleration_speed_profile(v0, v1, deceleration, s_start, hold=hold)
+    length = s_start + dist + 60.0
+    sample = Track([straight(length)], nominal_gauge=case.track.gauge).sample(0.25)
+    s_stop = s_start + dist + 20.0
+    duration = travel_time(sp_s, sp_v, s_start, s_stop)
+    model = WagonModel(wg, tables, sample, (sp_s, sp_v), s_start=s_start, y0=y0, mu=case.contact.mu,
+                       step=case.solver.step)
+    status, message = "complete", ""
+    try:
+        r = model.run(duration, sample_every=max(1, int(round(sample_dt / model.step))))
+    except SimulationError as exc:
+        status, message = "failed", f"{type(exc).__name__}: {exc}"
+        r = exc.result
+    t, v, y = r.time, r.speed, r.wheelset_y[:, 0]
+    # the initial offset decays within a few seconds; a limit cycle is > 1 mm (flange clearance ~7 mm)
+    dec = ck.critical_speed_from_deceleration(t, v, y, window=1.5, abs_threshold=0.5e-3, settle=3.0,
+                                              hunt_threshold=1.0e-3)
+    derailed_at = float(v[-1] / KMH) if status == "failed" and v.size else None
+    vc = dec.critical_speed
+    # linearised check: hunting frequency over the last 5 s of the limit cycle before it dies out
+    f_h = wl = con_kl = con_tab = amp = math.nan
+    if dec.status == "found":
+        k_last = int(np.nonzero(v >= vc)[0][-1])
+        sel = (t > t[k_last] - 5.0) & (t <= t[k_last])
+        f_h = ck.hunting_frequency(t[sel], y[sel])
+        if math.isfinite(f_h):
+            wl = vc / f_h
+            con_kl = ck.klingel_conicity(wl, 0.75, wg.wheel_radius, semi_wheelbase=wg.wheelbase / 2)
+        amp = float(np.max(np.abs(y[sel] - np.median(y[sel])))) if sel.any() else math.nan
+        tab = tables[0]
+        if math.isfinite(amp) and amp > 0.05e-3:
+            con_tab = float(equivalent_conicity(tab.y * 1e3, tab.rolling_radius_difference() * 1e3, [amp * 1e3])[0])
+    elif dec.status == "unstable":
+        vc = v1 if status == "complete" else math.nan
+    elif dec.status == "stable":
+        vc = v0
+    passed = bool(status == "complete" and dec.status != "unstable" and vc > v_max_kmh * KMH)
+    values = {
+        "profile": _profile_name(case), "load": case.vehicle.load,
+        "critical_speed_kmh": round(vc / KMH, 1) if math.isfinite(vc) else None,
+        "detection": dec.status if status == "complete" else f"failed at {derailed_at:.1f} km/h",
+        "failed_at_kmh": derailed_at,
+        "critical_speed_note": ("run failed (DerailmentError/SimulationError) while hunting: the critical "
+                                "speed is below the speed of failure" if status != "complete" else {"found": "speed where the limit cycle dies out",
+                                "stable": f"no hunting from {v_start_kmh:g} km/h: critical speed ≥ v_start",
+                                "unstable": f"still hunting at {v_end_kmh:g} km/h: critical speed ≤ v_end"}[dec.status]),
+        "v_max_kmh": v_max_kmh,
+        "hunting_frequency_hz": round(f_h, 3) if math.isfinite(f_h) else None,
+        "hunting_wavelength_m": round(wl, 2) if math.isfinite(wl) else None,
+        "limit_cycle_amplitude_mm": round(amp * 1e3, 2) if math.isfinite(amp) else None,
+        "conicity_klingel_rigid_bogie": round(con_kl, 4) if math.isfinite(con_kl) else None,
+        "conicity_table_at_amplitude": round(con_tab, 4) if math.isfinite(con_tab) else None,
+        "max_amplitude_mm": round(dec.max_amplitude * 1e3, 2), "threshold_mm": round(dec.threshold * 1e3, 3),
+        "v_start_kmh": v_start_kmh, "v_end_kmh": v_end_kmh, "deceleration_m_s2": deceleration,
+        "initial_offset_mm": y0 * 1e3, "status": status, "message": message,
+    }
+    notes = ["deceleration method: straight track, no irregularities; criterion = lateral "
+             "displacement of the leading wheelset (paper Fig. 18)",
+             "pass: critical speed above the line's v_max (51 km/h, paper §5.2)"]
+    series = {"t": t, "speed": v, "wheelset_y": r.wheelset_y, "envelope": dec.envelope}
+    return CheckResult("stability", values, passed, time.perf_counter() - t0, series, notes)
+
+
+# ----------------------------------------------------------------------------------------------
+def run_track_shift(case, speeds_kmh=ck.TRACK_SHIFT_SPEEDS_KMH, length: float = 600.0, lead: float = 150.0,
+                    window: float = 100.0, step_window: float = 10.0, sample_dt: float = 0.01,
+                    setup=None, v_adm_check_kmh: float = 110.0) -> CheckResult:
+    """Track shift force (see the module doc): for each speed ``lead`` m settling, then
+    ``length`` m evaluated. ``pass`` is judged at the speeds ≤ ``v_adm_check_kmh`` (110 km/h =
+    100 + 10 for v_adm = 100 km/h); 132 km/h exceeds the wagon's admissible speed, the paper
+    also reports it above the limit."""
+    from wagon_model.errors import SimulationError
+    from wagon_model.irregularities import TrackIrregularities
+    from wagon_model.model import WagonModel
+    from wagon_model.track import Track, straight
+
+    t0 = time.perf_counter()
+    wg, tables = setup or _setup(case)
+    level = case.track.irregularity if case.track.irregularity != "none" else "low"
+    irr = TrackIrregularities(level, case.track.seed)
+    lim = ck.track_shift_limit(wg.static_wheel_load)
+    s_start = 20.0
+    total = s_start + lead + length + 40.0
+    sample = Track([straight(total)], nominal_gauge=case.track.gauge).sample(0.25)
+    per_speed, series, msgs = {}, {}, []
+    ok = True
+    for vk in speeds_kmh:
+        V = vk * KMH
+        model = WagonModel(wg, tables, sample, V, irregularities=irr, s_start=s_start, mu=case.contact.mu,
+                           step=case.solver.step)
+        try:
+            r = model.run((lead + length + 10.0) / V, sample_every=max(1, int(round(sample_dt / model.step))))
+        except SimulationError as exc:
+            msgs.append(f"{vk:g} km/h: {type(exc).__name__}: {exc}")
+            r = exc.result
+            ok = False
+        Y = r.Y.reshape(-1, 4, 2).sum(axis=2)     # ΣY per wheelset [N]
+        m = (r.s >= s_start + lead) & (r.s <= s_start + lead + length)
+        best, best_ws = 0.0, 0
+        for i in range(4):
+            _, rms = ck.sliding_rms(Y[m, i], r.s[m], window, step_window)
+            if rms.size and rms.max() > best:
+                best, best_ws = float(rms.max()), i
+        per_speed[f"{vk:g}"] = round(best / 1e3, 3) if best > 0 else None
+        series[f"sumY_{vk:g}kmh"] = Y
+        series[f"s_{vk:g}kmh"] = r.s
+        series[f"wheelset_max_{vk:g}kmh"] = np.array(best_ws)
+    judged = [v for k, v in per_speed.items() if float(k) <= v_adm_check_kmh]
+    passed = bool(ok and all(v is not None and v < lim / 1e3 for v in judged))
+    values = {"profile": _profile_name(case), "load": case.vehicle.load, "irregularity": level,
+              "seed": case.track.seed, "track_shift_rms_kN": per_speed,
+              "limit_kN": round(lim / 1e3, 3), "alpha": ck.TRACK_SHIFT_ALPHA,
+              "Q0_kN": round(wg.static_wheel_load / 1e3, 3),
+              "above_limit": {k: (None if v is None else v >= lim / 1e3) for k, v in per_speed.items()},
+              "pass_judged_at_kmh": [float(k) for k in per_speed if float(k) <= v_adm_check_kmh],
+              "window_m": window, "window_step_m": step_window, "evaluated_length_m": length,
+              "message": "; ".join(msgs)}
+    notes = ["ΣY = Y_L + Y_R of each wheelset (track frame), rms over sliding 100 m windows, step "
+             "10 m, window mean removed, no band-pass [A]; maximum over the 4 wheelsets",
+             f"irregularities ERRI B176 '{level}' seed {case.track.seed}"]
+    return CheckResult("track-shift", values, passed, time.perf_counter() - t0, series, notes)
+
+
+# ----------------------------------------------------------------------------------------------
+def run_checks(case, tests=TESTS, **kw) -> list[CheckResult]:
+    """Run the selected tests on one case, sharing the wagon and contact tables."""
+    setup = _setup(case)
+    out = []
+    for name in tests:
+        fn = {"twist": run_twist, "stability": run_stability, "track-shift": run_track_shift}[name]
+        out.append(fn(case, setup=setup, **kw.get(name, {})))
+    return out
+
+
+def verdict_lines(case, results: list[CheckResult]) -> list[str]:
+    """Verdict table like the paper's Table 5 (plus the twist and stability lines)."""
+    lines = [f"EN 14363 checks — case '{case.name}', wheel {_profile_name(case)}, {case.vehicle.load} wagon",
+             f"{'test':<14} {'quantity':<34} {'value':>22} {'limit':>12} {'verdict':>8}"]
+    for r in results:
+        v = r.values
+        verdict = "PASS" if r.passed else "FAIL"
+        if r.test == "twist":
+            lines.append(f"{'twist':<14} {'max wheel lift ΔZ 1R [mm]':<34} {v['max_wheel_lift_mm']:>22.3f} "
+                         f"{'< ' + format(v['wheel_lift_limit_mm'], 'g'):>12} {verdict:>8}")
+            lines.append(f"{'':<14} {'max Y/Q 1R [-]':<34} {v['max_y_over_q']:>22.3f} "
+                         f"{'< ' + format(v['y_over_q_limit'], 'g'):>12}")
+            sp, ss = v["shims_paper"], v["shims_standard"]
+            lines.append(f"{'':<14} {'shims d+/d* used (' + v['shims_used'] + ') [mm]':<34} "
+                         f"{(ss if v['shims_used'] == 'standard' else sp)['d_plus_mm']:>10.2f} / "
+                         f"{(ss if v['shims_used'] == 'standard' else sp)['d_star_mm']:<9.2f}")
+            lines.append(f"{'':<14} {'  standard: g*lim, h+, h*':<34} "
+                         f"{ss['g_star_lim_permille']:.2f}‰, {ss['h_plus_mm']:.2f}, {ss['h_star_mm']:.2f} mm")
+            lines.append(f"{'':<14} {'  paper:    g*lim, h+, h*, d+, d*':<34} "
+                         f"{sp['g_star_lim_permille']:.2f}‰, {sp['h_plus_mm']:.2f}, {sp['h_star_mm']:.2f}, "
+                         f"{sp['d_plus_mm']:.2f}, {sp['d_star_mm']:.2f} mm")
+            if v["status"] != "complete":
+                lines.append(f"{'':<14} {v['message']}")
+        elif r.test == "stability":
+            vc = v["critical_speed_kmh"]
+            lines.append(f"{'stability':<14} {'critical speed (deceleration) [km/h]':<34} "
+                         f"{('n/a' if vc is None else format(vc, '.1f')) + ' (' + v['detection'] + ')':>22} "
+                         f"{'> ' + format(v['v_max_kmh'], 'g'):>12} {verdict:>8}")
+            lines.append(f"{'':<14} {'hunting f [Hz] / λ [m] / tanγe':<34} "
+                         f"{str(v['hunting_frequency_hz'])} / {str(v['hunting_wavelength_m'])} / "
+                         f"{str(v['conicity_klingel_rigid_bogie'])} (table {v['conicity_table_at_amplitude']})")
+        elif r.test == "track-shift":
+            sp = v["track_shift_rms_kN"]
+            head = "  ".join(f"{k} km/h" for k in sp)
+            vals = "  ".join(("fail" if x is None else f"{x:.2f}{'*' if v['above_limit'][k] else ''}")
+                             for k, x in sp.items())
+            lines.append(f"{'track shift':<14} {'ΣY_rms [kN] at ' + head:<34}")
+            lines.append(f"{'':<14} {'':<34} {vals:>22} {format(v['limit_kN'], '.2f'):>12} {verdict:>8}")
+            lines.append(f"{'':<14} (* above the limit; pass judged at ≤ 110 km/h)")
+            if v["message"]:
+                lines.append(f"{'':<14} {v['message']}")
+        lines.append(f"{'':<14} wall time {r.wall_time:.1f} s")
+    return lines
+
+
+def write_hdf5(path, case, results: list[CheckResult]) -> None:
+    """One HDF5 file: root attrs (case name, created), ``case_toml``, per test a group with the
+    JSON values as attribute ``values_json`` and the series as datasets (SI)."""
+    import datetime as _dt
+    import json
+
+    import h5py
+
+    from cases.atomic import atomic_output
+
+    with atomic_output(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["case_name"] = case.name
+            f.attrs["created"] = _dt.datetime.now().isoformat(timespec="seconds")
+            f.attrs["units"] = "SI (m, N, s, m/s)"
+            f["case_toml"] = case.to_toml()
+            for r in results:
+                g = f.create_group(r.test)
+                g.attrs["values_json"] = json.dumps(r.as_json(), default=float)
+                g.attrs["pass"] = bool(r.passed)
+                for k, a in r.series.items():
+                    g[k] = np.asarray(a)
+
+
+def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
+    """Figures: twist (wheel lift and Y/Q vs s, paper Fig. 17), stability (lateral displacement
+    and amplitude vs speed, Fig. 18), track shift (ΣY_rms vs speed with the limit)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pathlib import Path
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    name = _profile_name(case)
+    for r in results:
+        p = out_dir / f"{case.name}_{r.test}.png"
+        if r.test == "twist" and r.series["s"].size:
+            s = r.series["s"]
+            fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+            ax[0].plot(s, r.series["superelevation"] * 1e3, "k")
+            ax[0].set_ylabel("superelevation [mm]")
+            ax[1].plot(s, r.series["wheel_lift"][:, 1] * 1e3, label=f"{name} 1R")
+            ax[1].axhline(ck.WHEEL_LIFT_LIMIT * 1e3, color="r", ls="--", label="limit 5 mm")
+            ax[1].set_ylabel("wheel lift ΔZ [mm]")
+            ax[1].legend()
+            ax[2].plot(s, r.series["y_over_q_1R"], label=f"{name} 1R")
+            ax[2].axhline(ck.Y_OVER_Q_LIMIT, color="r", ls="--", label="1.2")
+            ax[2].set_ylabel("Y/Q [-]")
+            ax[2].set_xlabel("s of the leading wheelset [m]")
+            ax[2].legend()
+            fig.suptitle(f"twist test, {case.vehicle.load}, 5 km/h, shims {r.values['shims_used']}")
+        elif r.test == "stability" and r.series["t"].size:
+            v = r.series["speed"] / KMH
+            fig, ax = plt.subplots(2, 1, figsize=(8, 6))
+            ax[0].plot(r.series["t"], r.series["wheelset_y"][:, 0] * 1e3, lw=0.6)
+            ax[0].set_xlabel("t [s]")
+            ax[0].set_ylabel("wheelset 1 lateral y [mm]")
+            ax[1].plot(v, r.series["envelope"] * 1e3)
+            vc = r.values["critical_speed_kmh"]
+            if vc is not None:
+                ax[1].axvline(vc, color="r", ls="--", label=f"v_crit ≈ {vc:.0f} km/h")
+                ax[1].legend()
+            ax[1].invert_xaxis()
+            ax[1].set_xlabel("speed [km/h] (decreasing)")
+            ax[1].set_ylabel("amplitude [mm]")
+            fig.suptitle(f"deceleration method, {name}, {case.vehicle.load}")
+        elif r.test == "track-shift":
+            sp = r.values["track_shift_rms_kN"]
+            fig, ax = plt.subplots(figsize=(6, 4))
+            ax.plot([float(k) for k in sp], [np.nan if x is None else x for x in sp.values()], "o-", label=name)
+            ax.axhline(r.values["limit_kN"], color="r", ls="--", label=f"limit {r.values['limit_kN']:.2f} kN")
+            ax.set_xlabel("speed [km/h]")
+            ax.set_ylabel("max ΣY_rms (100 m) [kN]")
+            ax.legend()
+            ax.set_title(f"track shift force, {case.vehicle.load}")
+        else:
+            continue
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        files.append(str(p))
+    return files

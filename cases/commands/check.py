@@ -1,0 +1,56 @@
+"""``railwear check``: EN 14363 acceptance checks of a case (paper §5, Table 5).
+
+Twist test (wheel lift and Y/Q on the twisted R = 150 m track at 5 km/h), running stability
+(deceleration method) and track shift force (ΣY_rms at 132/110/91 km/h); see
+:mod:`cases.checks` for what is implemented and its assumptions.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from cases.atomic import atomic_output
+
+_CHOICES = ("twist", "stability", "track-shift", "all")
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("check", help="EN 14363 checks: twist test, running stability, track shift force",
+                       description="EN 14363 acceptance checks of a case file (paper §5): twist test "
+                                   "(wheel lift of the leading outer wheel < 5 mm, Y/Q < 1.2), running "
+                                   "stability (deceleration method, critical speed > 51 km/h) and track "
+                                   "shift force (ΣY_rms at 132/110/91 km/h vs ½·0.85·(10 + 2Q0/3) kN). "
+                                   "Prints a verdict table, writes OUT/<case>_check.h5 and figures.")
+    p.add_argument("case", type=Path, help="case file (TOML), e.g. cases/cases/check_s1002.toml")
+    p.add_argument("--test", choices=_CHOICES, default="all", help="which test (default all)")
+    p.add_argument("--json", type=Path, default=None, help="write the numbers per test as JSON here")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
+    p.add_argument("--shims", choices=("standard", "paper", "none"), default="standard",
+                   help="twist-test shims: from the standard's formulas (default), the paper's numbers, or none")
+    p.add_argument("--no-figures", action="store_true", help="do not write figures")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from cases.checks import TESTS, plot_results, run_checks, verdict_lines, write_hdf5
+    from cases.config import load_case
+
+    case = load_case(args.case)
+    tests = TESTS if args.test == "all" else (args.test,)
+    results = run_checks(case, tests, twist={"shims": args.shims})
+    for line in verdict_lines(case, results):
+        print(line)
+    out = Path(args.out) if args.out is not None else Path(case.output.folder)
+    h5 = out / f"{case.name}_check.h5"
+    write_hdf5(h5, case, results)
+    print(f"result: {h5}")
+    if case.output.figures and not args.no_figures:
+        for f in plot_results(out, case, results):
+            print(f"figure: {f}")
+    if args.json:
+        data = {"case": case.name, "tests": {r.test: r.as_json() for r in results},
+                "pass": all(bool(r.passed) for r in results)}
+        with atomic_output(args.json) as tmp:
+            tmp.write_text(json.dumps(data, indent=1, ensure_ascii=False, default=float))
+        print(f"numbers: {args.json}")
+    return 0 if all(bool(r.passed) for r in results) else 1
