@@ -12,7 +12,7 @@ import importlib
 import sys
 
 #: subcommand modules in cases.commands, in the order shown by ``railwear --help``
-COMMANDS = ["run", "show", "plot", "geometry", "surrogate"]
+COMMANDS = ["run", "show", "plot", "geometry", "surrogate", "sweep", "check"]
 
 
 class UserInputError(Exception):
@@ -25,7 +25,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
     errors += [ProfileError, ContactError]
     for mod, name in [("cases.config", "ConfigError"), ("wear.errors", "WearError"), ("cases.line", "LineError"),
-                      ("surrogate.errors", "SurrogateError"),
+                      ("surrogate.errors", "SurrogateError"), ("cases.sweep", "SweepError"),
                       ("wagon_model.errors", "SimulationError")]:
         try:
             errors.append(getattr(importlib.import_module(mod), name))

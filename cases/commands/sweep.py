@@ -1,0 +1,81 @@
+"""``railwear sweep``: run a parameter sweep (design over case keys) on Dask, or in a plain loop.
+
+::
+
+    railwear sweep SWEEP.toml [--scheduler tcp://HOST:PORT] [--workers N] [--resume | --no-resume]
+                              [--local-serial] [--dry-run] [--quiet]
+
+Default: a LocalCluster on this machine, one single-threaded worker process per core (``--workers
+N`` to change), scheduler on 127.0.0.1, no dashboard. ``--scheduler`` uses a running Dask
+scheduler instead (e.g. a dask-jobqueue SLURMCluster; see :mod:`cases.sweep`). ``--local-serial``
+runs the same runs in a plain loop in this process, without Dask. ``--resume`` (default) skips runs
+whose result file is complete and matches the run; ``--no-resume`` reruns everything.
+``--dry-run`` prints the runs and exits. Exit status 0 when every run is complete, 3 when some
+failed (the table records their reasons), 2 for a bad sweep file.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--workers {text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--workers must be >= 1, got {n}")
+    return n
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="parameter sweep of a case on Dask (resumable), results table",
+                       description="Run the runs of a sweep file (base case, [[parameters]], [design], "
+                                   "[outputs], [execution]) on a Dask cluster or in a plain loop. Each "
+                                   "run writes FOLDER/<sweep>_<id>.h5; the table goes to "
+                                   "FOLDER/<sweep>_results.csv/.h5 and FOLDER/<sweep>_surrogate.csv.")
+    p.add_argument("sweep", type=Path, help="sweep file (TOML), e.g. cases/sweeps/demo_3x2.toml")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="address of a running Dask scheduler (tcp://HOST:PORT), e.g. of a SLURM cluster")
+    g.add_argument("--local-serial", action="store_true",
+                   help="plain loop in this process, no Dask (baseline)")
+    p.add_argument("--workers", type=_positive, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--resume", action=argparse.BooleanOptionalAction, default=True,
+                   help="skip runs whose result file is complete and matches (default: on)")
+    p.add_argument("--dry-run", action="store_true", help="print the runs and exit")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from cases.cli import UserInputError
+    from cases.sweep import expand, load_sweep, run_sweep
+
+    if args.workers is not None and args.scheduler:
+        raise UserInputError("--workers applies to the local cluster, not to --scheduler")
+    sweep = load_sweep(args.sweep)
+    specs = expand(sweep)
+    cols = sweep.columns
+    if args.dry_run:
+        print(f"sweep {sweep.name}: {len(specs)} runs of {sweep.base_case} ({sweep.design.kind}), "
+              f"folder {sweep.folder_abs()}")
+        print("  " + "  ".join(["run_id", *cols]))
+        for s in specs:
+            print("  " + "  ".join([s.run_id, *(f"{s.values[c]:g}" if isinstance(s.values[c], float)
+                                                else str(s.values[c]) for c in cols)]))
+        return 0
+    res = run_sweep(sweep, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
+                    serial=args.local_serial, progress=not args.quiet)
+    how = {"serial": "plain loop", "local-cluster": f"local cluster, {res.n_workers} worker(s)",
+           "scheduler": f"scheduler {args.scheduler}, {res.n_workers} worker(s)"}.get(res.mode, res.mode)
+    print(f"sweep {sweep.name}: {len(res.records)} runs ({res.n_skipped} resumed, {res.n_ran} run, "
+          f"{res.n_failed} failed) in {res.wall_time_s:.1f} s ({how})")
+    for r in res.records:
+        if r.status != "complete":
+            print(f"  failed {r.spec.name} ({', '.join(f'{c}={r.spec.values[c]}' for c in cols)}): {r.reason}")
+    csv_path, h5_path, sur_path = res.tables
+    print(f"  table: {csv_path}\n  table: {h5_path}\n  surrogate input: {sur_path}")
+    return 0 if res.n_failed == 0 else 3

@@ -1,0 +1,948 @@
+"""Parameter sweeps: one base case, a design over some of its keys, many runs on Dask.
+
+A **sweep file** (TOML) names the base case, the parameters (dotted case-file key paths, in the
+case file's units), the design, the summary fields to collect and the execution settings::
+
+    base_case = "../cases/ruebeland_s1002.toml"   # relative to the sweep file
+    name = "paper_12x6"                           # optional; default: the sweep file's stem
+
+    [[parameters]]
+    path = "wheel.a"                  # dotted key of the case file (file units)
+    bounds = [0.94, 1.05]             # lower, upper (inclusive)
+    count = 12                        # levels of a full grid (0.94, 0.95, …, 1.05)
+    # name = "a"                      # table column; default: the last part of path
+    # values = [0.94, 0.97, 1.0]      # explicit levels instead of bounds + count
+    # integer = true                  # round to int (e.g. wear.trips)
+
+    [[parameters]]
+    path = "vehicle.k_outer_kN_per_m"
+    bounds = [298.0, 798.0]
+    count = 6
+
+    [design]
+    kind = "full-grid"                # "full-grid" | "uniform" | "lhs" | "list"
+    # count = 20                      # runs of a uniform design / Latin hypercube
+    # seed = 0                        # seed of the uniform design (large n) / LHS
+    # points = [[1.0, 498.0], …]      # kind = "list": one row per run (else: zip of the values)
+
+    [overrides]                       # optional: set in every run (file units)
+    "line.stretch_km" = [0.0, 0.5]
+
+    [outputs]
+    fields = ["total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km"]
+
+    [execution]
+    retries = 1                       # extra attempts after a crash (not after a model failure)
+    folder = "out/sweeps/paper_12x6"  # relative to the CURRENT directory (like case output folders)
+
+Designs (:mod:`surrogate.design`): ``full-grid`` is the full-factorial product of each parameter's
+levels (``values``, or ``count`` levels from lower to upper bound), first parameter varying
+slowest; ``uniform`` (good-lattice-point uniform design) and ``lhs`` (SMT Latin hypercube) place
+``design.count`` runs inside the ``bounds`` with ``design.seed``; ``list`` runs ``design.points``
+(checked inside the bounds when given) or, without points, the parameters' ``values`` zipped.
+Grid values are rounded to 12 significant digits (``0.95``, not ``0.9500000000000001``).
+
+Runs: run *i* has id ``001``… (zero padded), case name ``<sweep>_<id>`` and result file
+``<folder>/<sweep>_<id>.h5``; the table goes to ``<folder>/<sweep>_results.csv`` and ``.h5``
+(one row per run: run_id, case, the inputs, status, reason, the outputs, wall_time_s, result_file;
+written atomically) and ``<folder>/<sweep>_surrogate.csv`` (numbers only: inputs and outputs of
+the complete runs, the input of ``railwear surrogate``).
+
+Execution (:func:`run_sweep`):
+
+* **Dask** (default): a :class:`distributed.LocalCluster` on this machine with one single-threaded
+  worker process per core (``--workers N`` to change), scheduler and its HTTP endpoint bound to
+  127.0.0.1 (random free ports), no dashboard; or an existing scheduler (``--scheduler tcp://HOST:PORT``). Only the base-case path,
+  the overrides, the run name and the output folder are sent to a worker; the worker loads the
+  case and builds the Exudyn model itself (Exudyn models with Python user functions cannot be
+  pickled). Workers must therefore see the same file system (base case, line and profile files,
+  output folder) at the same absolute paths.
+* **serial** (``--local-serial``): a plain loop in this process, no Dask (the baseline of
+  ``benchmarks/bench_sweep.py``).
+
+Each run is single-core in both paths (one worker thread, Numba limited to one thread in the run):
+a sweep gets its parallelism from the runs, not from inside one run.
+
+Cluster use (SLURM via dask-jobqueue; the sweep only needs a scheduler address)::
+
+    # on the login node, in the project's venv (pip install dask-jobqueue):
+    from dask_jobqueue import SLURMCluster
+    cluster = SLURMCluster(cores=1, processes=1, memory="4GB", walltime="04:00:00",
+                           job_extra_directives=["--partition=compute"],
+                           python="/path/to/railwear/.venv/bin/python")
+    cluster.scale(jobs=24)           # 24 one-core jobs = 24 workers
+    print(cluster.scheduler_address) # tcp://10.1.2.3:8786
+    # then, from the same machine:  railwear sweep cases/sweeps/paper_12x6.toml --scheduler tcp://10.1.2.3:8786
+
+or start ``dask scheduler`` on one node and ``dask worker tcp://HOST:8786 --nworkers 1
+--nthreads 1`` in each batch job. Use one thread per worker: a run is single-core and holds the
+GIL most of the time.
+
+Resume (default on, ``--no-resume`` to rerun everything): a run whose result file exists with
+root attribute ``status = "complete"`` **and** whose stored case echo equals the case of this run
+is skipped and its row rebuilt from the file; a run that failed, is missing or is stale (the sweep
+file changed the run's values) runs again. An interrupted sweep loses only the runs in progress
+(result files are written atomically).
+
+Failures: a run whose overrides are invalid (:class:`~cases.config.ConfigError`, e.g. a value out
+of range or a missing line file) or whose simulation fails (derailment, wear error: the result
+file is marked failed) is recorded with status ``failed`` and its reason, and the sweep goes on.
+Such failures are deterministic and are not retried. Any other exception (a crash, an I/O error,
+a lost worker) is retried up to ``execution.retries`` times, then recorded as failed.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import datetime as _dt
+import difflib
+import io
+import math
+import os
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from cases.atomic import atomic_output
+
+__all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
+           "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "TABLE_FIXED_COLUMNS"]
+
+#: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>)
+SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2")
+DESIGN_KINDS = ("full-grid", "uniform", "lhs", "list")
+#: non-input / non-output columns of the results table
+TABLE_FIXED_COLUMNS = ("run_id", "case", "status", "reason", "wall_time_s", "result_file")
+
+
+# =============================================================================================
+# errors
+# =============================================================================================
+class SweepError(ValueError):
+    """A sweep file is unusable. ``str()`` is one line ``file: key.path: reason``."""
+
+    def __init__(self, file, key: str, reason: str):
+        self.file, self.key = str(file), key
+        self.reason = " ".join(str(reason).split())
+        super().__init__(f"{self.file}: {self.key}: {self.reason}")
+
+
+class _KeyedError(ValueError):
+    def __init__(self, key: str, reason: str):
+        self.key, self.reason = key, reason
+        super().__init__(reason)
+
+
+# =============================================================================================
+# file schema
+# =============================================================================================
+_STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+Scalar = bool | int | float | str
+
+
+class ParameterSection(BaseModel):
+    """One ``[[parameters]]`` entry: a case key varied by the design."""
+
+    model_config = _STRICT
+
+    path: str = Field(description="Dotted key path of the case file, in its units "
+                                  "(e.g. 'wheel.a', 'vehicle.k_outer_kN_per_m'). REQUIRED.")
+    name: str | None = Field(None, description="Column name in the results table; default the last "
+                                               "part of path ('a', 'k_outer_kN_per_m').")
+    bounds: list[float] | None = Field(None, description="[lower, upper], lower < upper (inclusive). "
+                                                         "Needed by uniform / lhs.")
+    values: list[Scalar] | None = Field(None, description="Explicit levels (full-grid) or run values "
+                                                          "(list design, zipped).")
+    count: int | None = Field(None, ge=2, description="Levels of a full grid between the bounds, >= 2.")
+    integer: bool = Field(False, description="Round design values to integers (int case keys).")
+
+    @field_validator("path")
+    @classmethod
+    def _path(cls, value: str) -> str:
+        if not value or not all(value.split(".")) or value != value.strip():
+            raise ValueError(f"bad dotted key path {value!r}")
+        return value
+
+    @field_validator("bounds")
+    @classmethod
+    def _bounds(cls, value):
+        if value is None:
+            return value
+        if len(value) != 2:
+            raise ValueError(f"must be [lower, upper], got {len(value)} numbers")
+        if not value[0] < value[1]:
+            raise ValueError(f"lower {value[0]:g} must be < upper {value[1]:g}")
+        return value
+
+    @field_validator("values")
+    @classmethod
+    def _values(cls, value):
+        if value is not None and len(value) < 1:
+            raise ValueError("empty list of values")
+        return value
+
+    @model_validator(mode="after")
+    def _levels(self) -> "ParameterSection":
+        if self.values is not None and (self.bounds is not None or self.count is not None):
+            key = "bounds" if self.bounds is not None else "count"
+            raise _KeyedError(key, "give either values or bounds (+ count), not both")
+        if self.values is None and self.bounds is None:
+            raise _KeyedError("bounds", "give bounds = [lower, upper] or values = [...]")
+        return self
+
+    @property
+    def column(self) -> str:
+        return self.name or self.path.rsplit(".", 1)[-1]
+
+
+class DesignSection(BaseModel):
+    """``[design]``: how the parameters are combined into runs."""
+
+    model_config = _STRICT
+
+    kind: Literal["full-grid", "uniform", "lhs", "list"] = Field(
+        "full-grid", description="full-grid | uniform | lhs | list; default full-grid.")
+    count: int | None = Field(None, ge=2, description="Number of runs of a uniform / lhs design, >= 2.")
+    seed: int = Field(0, ge=0, description="Seed of the uniform design (large sizes) and the LHS; default 0.")
+    criterion: Literal["center", "maximin", "centermaximin", "correlation", "ese"] = Field(
+        "ese", description="SMT LHS criterion; default 'ese'.")
+    points: list[list[Scalar]] | None = Field(
+        None, description="kind = 'list': one row of parameter values per run (parameter order).")
+
+
+class OutputsSection(BaseModel):
+    """``[outputs]``: the run-summary fields collected into the table."""
+
+    model_config = _STRICT
+
+    fields: list[str] = Field(
+        default_factory=lambda: ["total_wear_area_mm2", "mileage_km"],
+        description="ResultSummary fields: total_wear_area_mm2, mileage_km, wall_time_s, n_iterations, "
+                    "wear_area_mm2 (all 8 wheels) or wear_area_mm2.<wheel> (1L … 4R).")
+
+    @field_validator("fields")
+    @classmethod
+    def _fields(cls, value: list[str]) -> list[str]:
+        from cases.results import WHEEL_NAMES
+
+        out: list[str] = []
+        for i, name in enumerate(value):
+            base, _, sub = name.partition(".")
+            if base not in SUMMARY_FIELDS:
+                close = difflib.get_close_matches(base, SUMMARY_FIELDS, n=1)
+                hint = f"did you mean '{close[0]}'? " if close else ""
+                raise _KeyedError(str(i), f"unknown summary field '{name}' ({hint}allowed: "
+                                          f"{', '.join(SUMMARY_FIELDS)}, wear_area_mm2.<wheel>)")
+            if sub and (base != "wear_area_mm2" or sub not in WHEEL_NAMES):
+                raise _KeyedError(str(i), f"'{name}': only wear_area_mm2 has sub-fields, the wheels "
+                                          f"{', '.join(WHEEL_NAMES)}")
+            expanded = [f"wear_area_mm2.{w}" for w in WHEEL_NAMES] if name == "wear_area_mm2" else [name]
+            for e in expanded:
+                if e in out:
+                    raise _KeyedError(str(i), f"field '{e}' is listed twice")
+                out.append(e)
+        if not out:
+            raise ValueError("no output fields")
+        return out
+
+
+class ExecutionSection(BaseModel):
+    """``[execution]``: retries and the result folder."""
+
+    model_config = _STRICT
+
+    retries: int = Field(1, ge=0, description="Extra attempts of a run that crashed (not of a model "
+                                              "failure); default 1.")
+    folder: str | None = Field(None, description="Sweep folder (result files and table), relative to the "
+                                                 "current directory; default out/sweeps/<name>.")
+
+
+class SweepFile(BaseModel):
+    """The whole sweep file."""
+
+    model_config = _STRICT
+
+    base_case: str = Field(description="Case file (TOML), relative to the sweep file. REQUIRED.")
+    name: str | None = Field(None, description="Sweep name (run names <name>_<id>); default the file stem.")
+    description: str = Field("", description="Free text.")
+    parameters: list[ParameterSection] = Field(min_length=1, description="[[parameters]], at least one.")
+    design: DesignSection = Field(default_factory=DesignSection)
+    overrides: dict[str, Any] = Field(default_factory=dict,
+                                      description="Case keys set in every run (dotted, file units).")
+    outputs: OutputsSection = Field(default_factory=OutputsSection)
+    execution: ExecutionSection = Field(default_factory=ExecutionSection)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, value):
+        if value is not None and (not value or not all(c.isalnum() or c in "_-." for c in value)):
+            raise ValueError(f"name {value!r}: use letters, digits, '_', '-', '.' only")
+        return value
+
+
+# =============================================================================================
+# run objects
+# =============================================================================================
+@dataclass(frozen=True)
+class Parameter:
+    path: str
+    column: str
+    bounds: tuple[float, float] | None
+    values: tuple | None
+    count: int | None
+    integer: bool
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: id, case name, the design values (by column) and all overrides."""
+
+    index: int
+    run_id: str
+    name: str
+    values: dict            #: column → value (the inputs of the table)
+    overrides: dict         #: dotted case key → value (fixed overrides + design values)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep file. Build with :func:`load_sweep` / :func:`parse_sweep`."""
+
+    name: str
+    source: str
+    base_case: Path                 #: absolute path of the base case file
+    parameters: tuple[Parameter, ...]
+    design: DesignSection
+    overrides: dict                 #: flattened dotted overrides applied to every run
+    outputs: tuple[str, ...]        #: output columns (summary fields, wear_area_mm2.<wheel>)
+    retries: int
+    folder: Path                    #: as given (relative to the cwd at run time)
+    text: str = field(default="", repr=False, compare=False)
+
+    @property
+    def columns(self) -> list[str]:
+        return [p.column for p in self.parameters]
+
+    def folder_abs(self) -> Path:
+        return Path(self.folder).expanduser().resolve()
+
+    def table_paths(self) -> tuple[Path, Path, Path]:
+        f = self.folder_abs()
+        return f / f"{self.name}_results.csv", f / f"{self.name}_results.h5", f / f"{self.name}_surrogate.csv"
+
+
+# =============================================================================================
+# loading
+# =============================================================================================
+def load_sweep(path) -> Sweep:
+    """Read and validate a sweep file (and its base case); one-line :class:`SweepError`
+    (a broken base case raises its own :class:`~cases.config.ConfigError`)."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SweepError(path, "(file)", "no such sweep file") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(path, "(file)", f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise SweepError(path, "(file)", f"cannot read: {exc.strerror or exc}") from None
+    return parse_sweep(text, source=str(path), base_dir=path.resolve().parent)
+
+
+def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
+    """Validate the TOML text of a sweep; ``base_case`` resolves against ``base_dir`` (default cwd)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(source, "(syntax)", f"invalid TOML: {exc}") from None
+    try:
+        raw = SweepFile.model_validate(data)
+    except ValidationError as exc:
+        key, reason = _first_error(exc)
+        raise SweepError(source, key, reason) from None
+    base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
+    name = raw.name or Path(source).stem
+    if not name or source == "<string>" and raw.name is None:
+        raise SweepError(source, "name", "required when the sweep is not read from a file")
+    base = Path(raw.base_case).expanduser()
+    base = (base if base.is_absolute() else base_dir / base).resolve()
+    if not base.is_file():
+        raise SweepError(source, "base_case", f"case file not found: {base}")
+    params = []
+    seen: dict[str, int] = {}
+    for i, p in enumerate(raw.parameters):
+        where = f"parameters[{i}]"
+        reason = _check_case_key(p.path)
+        if reason:
+            raise SweepError(source, f"{where}.path", reason)
+        for key, j in ((p.column, "name"), (p.path, "path")):
+            if key in seen:
+                raise SweepError(source, f"{where}.{j}", f"'{key}' is already used by parameters[{seen[key]}]")
+        seen[p.column] = seen[p.path] = i
+        if p.column in TABLE_FIXED_COLUMNS or p.column in raw.outputs.fields:
+            raise SweepError(source, f"{where}.name", f"column '{p.column}' clashes with a table column; "
+                                                      f"set another name")
+        params.append(Parameter(p.path, p.column, tuple(p.bounds) if p.bounds else None,
+                                tuple(p.values) if p.values is not None else None, p.count, p.integer))
+    overrides = _flatten(raw.overrides)
+    for key in overrides:
+        reason = _check_case_key(key)
+        if reason:
+            raise SweepError(source, f"overrides.{key}", reason)
+        if key in seen:
+            raise SweepError(source, f"overrides.{key}", f"also a parameter (parameters[{seen[key]}])")
+    sweep = Sweep(name=name, source=str(source), base_case=base, parameters=tuple(params), design=raw.design,
+                  overrides=overrides, outputs=tuple(raw.outputs.fields), retries=raw.execution.retries,
+                  folder=Path(raw.execution.folder or f"out/sweeps/{name}"), text=text)
+    _check_design(sweep)
+    from cases.config import load_case
+
+    load_case(base)  # a broken base case is reported now (ConfigError), not once per run
+    return sweep
+
+
+def _flatten(table: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in table.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _check_case_key(path: str) -> str:
+    """'' if ``path`` is a key of the case-file schema, else the reason."""
+    import typing
+
+    from cases.config import CaseFile
+
+    model: Any = CaseFile
+    keys = path.split(".")
+    for i, k in enumerate(keys):
+        fields = model.model_fields
+        if k not in fields:
+            close = difflib.get_close_matches(k, list(fields), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            return (f"'{path}' is not a case key: no '{k}' in "
+                    f"{'the case file' if i == 0 else '.'.join(keys[:i])}{hint}; "
+                    f"allowed: {', '.join(fields)}")
+        ann = fields[k].annotation
+        rest = keys[i + 1:]
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            if not rest:
+                return f"'{path}' is a table; give one of its keys ({', '.join(ann.model_fields)})"
+            model = ann
+            continue
+        is_dict = typing.get_origin(ann) is dict or ann is dict
+        if rest and not (is_dict and len(rest) == 1):
+            return f"'{path}': '{'.'.join(keys[:i + 1])}' is not a table"
+        return ""
+    return ""
+
+
+def _fmt_loc(loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _first_error(exc: ValidationError) -> tuple[str, str]:
+    err = exc.errors(include_url=False)[0]
+    loc = tuple(err.get("loc", ()))
+    cause = (err.get("ctx") or {}).get("error")
+    if isinstance(cause, _KeyedError):
+        sub = tuple(int(k) if k.isdigit() else k for k in cause.key.split("."))
+        return _fmt_loc(loc + sub), cause.reason
+    typ = err.get("type", "")
+    msg = str(err.get("msg", "invalid value"))
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if typ == "extra_forbidden":
+        allowed = _allowed_at(loc)
+        key = str(loc[-1]) if loc else ""
+        close = difflib.get_close_matches(key, allowed, n=1)
+        hint = f"did you mean '{close[0]}'? " if close else ""
+        return _fmt_loc(loc), f"unknown key ({hint}allowed: {', '.join(allowed)})"
+    if typ == "missing":
+        return _fmt_loc(loc), "required key is missing"
+    if typ in ("value_error", "assertion_error"):
+        return _fmt_loc(loc), msg
+    inp = err.get("input")
+    shown = "a table" if isinstance(inp, dict) else "an array" if isinstance(inp, list) else repr(inp)[:60]
+    return _fmt_loc(loc), f"{msg.replace('Input should be', 'must be')}, got {shown}"
+
+
+def _allowed_at(loc) -> list[str]:
+    model: Any = SweepFile
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        ann = model.model_fields.get(part).annotation if part in model.model_fields else None
+        args = getattr(ann, "__args__", ())
+        nxt = next((a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None)
+        if nxt is None:
+            return []
+        model = nxt
+    return list(model.model_fields)
+
+
+# =============================================================================================
+# design expansion
+# =============================================================================================
+def _clean(value, integer: bool = False):
+    """Plain Python value: ints stay ints, floats rounded to 12 significant digits."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        if integer:
+            return int(round(float(value)))
+        v = float(f"{float(value):.12g}")
+        return v
+    return value
+
+
+def _check_design(sweep: Sweep) -> None:
+    d, src = sweep.design, sweep.source
+    params = sweep.parameters
+    if d.kind == "full-grid":
+        for i, p in enumerate(params):
+            if p.values is None and p.count is None:
+                raise SweepError(src, f"parameters[{i}].count", "a full grid needs count (levels between "
+                                                                "the bounds) or values")
+    elif d.kind in ("uniform", "lhs"):
+        if d.count is None:
+            raise SweepError(src, "design.count", f"a {d.kind} design needs count (number of runs)")
+        for i, p in enumerate(params):
+            if p.bounds is None:
+                raise SweepError(src, f"parameters[{i}].bounds", f"a {d.kind} design needs bounds")
+            if p.count is not None:
+                raise SweepError(src, f"parameters[{i}].count", f"not used by a {d.kind} design "
+                                                                f"(set design.count)")
+    else:  # list
+        if d.points is not None:
+            for j, row in enumerate(d.points):
+                if len(row) != len(params):
+                    raise SweepError(src, f"design.points[{j}]", f"{len(row)} values for {len(params)} "
+                                                                 f"parameters")
+                for i, (v, p) in enumerate(zip(row, params)):
+                    if p.bounds is not None and isinstance(v, (int, float)) and not isinstance(v, bool) \
+                            and not (p.bounds[0] <= v <= p.bounds[1]):
+                        raise SweepError(src, f"design.points[{j}][{i}]", f"{v:g} outside the bounds "
+                                         f"[{p.bounds[0]:g}, {p.bounds[1]:g}] of {p.path}")
+        else:
+            lengths = {len(p.values) for p in params if p.values is not None}
+            missing = [i for i, p in enumerate(params) if p.values is None]
+            if missing:
+                raise SweepError(src, f"parameters[{missing[0]}].values",
+                                 "a list design needs design.points or values for every parameter")
+            if len(lengths) > 1:
+                raise SweepError(src, "parameters", f"a list design zips the values: all parameters need "
+                                                    f"the same number of values, got {sorted(lengths)}")
+    if d.kind != "list" and d.points is not None:
+        raise SweepError(src, "design.points", f"only used by kind = 'list' (kind is '{d.kind}')")
+    if d.kind not in ("uniform", "lhs") and d.count is not None:
+        raise SweepError(src, "design.count", f"not used by a {d.kind} design")
+
+
+def design_points(sweep: Sweep) -> list[tuple]:
+    """The design's rows of parameter values (parameter order), as plain Python values."""
+    from surrogate import design as sd
+    from surrogate.errors import SurrogateError
+
+    d, params = sweep.design, sweep.parameters
+    try:
+        if d.kind == "full-grid":
+            levels = [list(p.values) if p.values is not None
+                      else list(np.linspace(p.bounds[0], p.bounds[1], p.count)) for p in params]
+            sizes = [len(lv) for lv in levels]
+            if all(n >= 2 for n in sizes):
+                idx = sd.full_grid([[0, n - 1] for n in sizes], sizes).round().astype(int)
+            else:  # a parameter with a single level: product by hand (same order)
+                idx = np.array(np.meshgrid(*[np.arange(n) for n in sizes], indexing="ij")).reshape(len(sizes), -1).T
+            rows = [tuple(levels[j][k] for j, k in enumerate(r)) for r in idx]
+        elif d.kind == "uniform":
+            rows = [tuple(r) for r in sd.uniform_design([p.bounds for p in params], d.count, seed=d.seed)]
+        elif d.kind == "lhs":
+            rows = [tuple(r) for r in sd.latin_hypercube([p.bounds for p in params], d.count, seed=d.seed,
+                                                         criterion=d.criterion)]
+        else:
+            if d.points is not None:
+                rows = [tuple(r) for r in d.points]
+            else:
+                rows = list(zip(*[p.values for p in params]))
+    except SurrogateError as exc:
+        raise SweepError(sweep.source, "design", str(exc)) from None
+    return [tuple(_clean(v, p.integer) for v, p in zip(r, params)) for r in rows]
+
+
+def expand(sweep: Sweep) -> list[RunSpec]:
+    """The runs of the sweep, in design order: id, case name ``<sweep>_<id>``, values, overrides."""
+    rows = design_points(sweep)
+    width = max(3, len(str(len(rows))))
+    out = []
+    for i, row in enumerate(rows):
+        rid = f"{i + 1:0{width}d}"
+        values = {p.column: v for p, v in zip(sweep.parameters, row)}
+        overrides = {**sweep.overrides, **{p.path: v for p, v in zip(sweep.parameters, row)}}
+        out.append(RunSpec(i, rid, f"{sweep.name}_{rid}", values, overrides))
+    return out
+
+
+# =============================================================================================
+# one run (executed in a Dask worker, or in the serial loop)
+# =============================================================================================
+def build_run_case(base_case, overrides: dict, name: str):
+    """The run's :class:`~cases.config.Case`: base case + overrides, renamed ``name``."""
+    from cases.config import load_case
+
+    case = load_case(base_case)
+    if overrides:
+        case = case.with_overrides(overrides)
+    return dataclasses.replace(case, name=name)
+
+
+def _outputs_of(summary, outputs) -> dict:
+    out = {}
+    for f in outputs:
+        base, _, sub = f.partition(".")
+        if sub:
+            out[f] = float((summary.wear_area_mm2 or {}).get(sub, math.nan)) if summary.wear_area_mm2 else math.nan
+        else:
+            out[f] = float(getattr(summary, base))
+    return out
+
+
+def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, outputs: tuple,
+                numba_threads: int | None = None) -> dict:
+    """Run one sweep run; returns a plain record dict (status, reason, outputs, wall_time_s,
+    result_file). Only plain data goes in and out, so it works in any Dask worker: the case and
+    the Exudyn model are built here.
+
+    Deterministic failures (invalid overrides, model failures) return status "failed"; other
+    exceptions propagate so that the caller (Dask ``retries`` or the serial loop) tries again.
+    """
+    from cases.run import run_case
+
+    t0 = time.perf_counter()
+    if numba_threads:
+        try:
+            import numba
+
+            numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
+        except Exception:  # pragma: no cover - numba missing or threading layer refuses
+            pass
+    nan_out = {f: math.nan for f in outputs}
+    result_file = str(Path(out_dir) / f"{name}.h5")
+
+    def failed(exc):
+        return {"status": "failed", "reason": f"{type(exc).__name__}: {exc}", "outputs": nan_out,
+                "wall_time_s": time.perf_counter() - t0, "result_file": ""}
+
+    try:
+        case = build_run_case(base_case, overrides, name)
+    except ValueError as exc:  # ConfigError and other input errors: deterministic
+        return failed(exc)
+    try:
+        summary = run_case(case, out_dir=out_dir, quiet=True)
+    except (ValueError, FileNotFoundError) as exc:  # bad input met while building (profiles, line)
+        return failed(exc)
+    outs = _outputs_of(summary, outputs) if summary.status == "complete" else nan_out
+    return {"status": summary.status, "reason": summary.reason, "outputs": outs,
+            "wall_time_s": float(summary.wall_time_s), "result_file": str(summary.result_file or result_file)}
+
+
+# =============================================================================================
+# resume
+# =============================================================================================
+def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
+    """The record of an existing complete result file of this run, or None (missing, failed,
+    unreadable, or stale: the stored case differs from this run's case)."""
+    import h5py
+
+    from cases.results import read_summary
+
+    path = sweep.folder_abs() / f"{spec.name}.h5"
+    if not path.is_file():
+        return None
+    try:
+        with h5py.File(path, "r") as f:
+            if str(f.attrs.get("status", "")) != "complete":
+                return None
+            stored = f["case_toml"][()] if "case_toml" in f else b""
+        stored = stored.decode() if isinstance(stored, bytes) else str(stored)
+        expected = build_run_case(sweep.base_case, spec.overrides, spec.name).to_toml()
+        if stored != expected:
+            return None
+        summary = read_summary(path)
+    except (OSError, KeyError, ValueError):
+        return None
+    return {"status": "complete", "reason": "", "outputs": _outputs_of(summary, sweep.outputs),
+            "wall_time_s": float(summary.wall_time_s), "result_file": str(path)}
+
+
+# =============================================================================================
+# the sweep
+# =============================================================================================
+@dataclass
+class RunRecord:
+    spec: RunSpec
+    status: str
+    reason: str
+    outputs: dict
+    wall_time_s: float
+    result_file: str
+    skipped: bool = False   #: taken from an existing complete result file (resume)
+
+    def row(self, sweep: Sweep) -> dict:
+        r = {"run_id": self.spec.run_id, "case": self.spec.name, **self.spec.values,
+             "status": self.status, "reason": self.reason}
+        r.update({f: self.outputs.get(f, math.nan) for f in sweep.outputs})
+        if "wall_time_s" not in sweep.outputs:
+            r["wall_time_s"] = self.wall_time_s
+        r["result_file"] = self.result_file
+        return r
+
+
+@dataclass
+class SweepResult:
+    sweep: Sweep
+    records: list[RunRecord]
+    wall_time_s: float
+    mode: str                       #: "serial" | "local-cluster" | "scheduler"
+    n_workers: int
+    tables: tuple[Path, Path, Path]
+
+    @property
+    def n_skipped(self) -> int:
+        return sum(r.skipped for r in self.records)
+
+    @property
+    def n_failed(self) -> int:
+        return sum(r.status != "complete" for r in self.records)
+
+    @property
+    def n_ran(self) -> int:
+        return sum(not r.skipped for r in self.records)
+
+    def rows(self) -> list[dict]:
+        return [r.row(self.sweep) for r in self.records]
+
+
+def _record(spec: RunSpec, rec: dict, skipped: bool = False) -> RunRecord:
+    return RunRecord(spec, rec["status"], rec["reason"], dict(rec["outputs"]), float(rec["wall_time_s"]),
+                     rec["result_file"], skipped)
+
+
+def _crash_record(spec: RunSpec, exc: BaseException, attempts: int, sweep: Sweep) -> RunRecord:
+    reason = f"{type(exc).__name__}: {' '.join(str(exc).split())} (after {attempts} attempt(s))"
+    return RunRecord(spec, "failed", reason, {f: math.nan for f in sweep.outputs}, 0.0, "")
+
+
+def default_workers() -> int:
+    """Cores available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None = None,
+              resume: bool = True, serial: bool = False, progress: bool = True,
+              client=None, on_record: Callable[[RunRecord], None] | None = None) -> SweepResult:
+    """Run (or resume) the sweep and write its tables; returns the records in design order.
+
+    ``serial``: plain loop in this process. Otherwise Dask: ``client`` (an existing
+    :class:`distributed.Client`), else ``scheduler`` (address of a running scheduler), else a
+    LocalCluster with ``workers`` (default: one per core, at most one per pending run) single-
+    threaded worker processes, scheduler on 127.0.0.1, no dashboard.
+    """
+    t0 = time.perf_counter()
+    specs = expand(sweep)
+    folder = sweep.folder_abs()
+    folder.mkdir(parents=True, exist_ok=True)
+    records: dict[int, RunRecord] = {}
+    todo: list[RunSpec] = []
+    for spec in specs:
+        done = _complete_result(spec, sweep) if resume else None
+        if done is not None:
+            records[spec.index] = _record(spec, done, skipped=True)
+        else:
+            todo.append(spec)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit="run", desc=sweep.name,
+                   dynamic_ncols=True, smoothing=0.1)
+        if len(specs) - len(todo):
+            bar.set_postfix_str(f"{len(specs) - len(todo)} resumed", refresh=True)
+
+    def done(rec: RunRecord):
+        records[rec.spec.index] = rec
+        if bar is not None:
+            nf = sum(r.status != "complete" for r in records.values())
+            bar.update(1)
+            if nf:
+                bar.set_postfix_str(f"{nf} failed", refresh=True)
+        if on_record is not None:
+            on_record(rec)
+
+    mode, n_workers = "serial", 1
+    args = lambda s: (str(sweep.base_case), s.overrides, s.name, str(folder), tuple(sweep.outputs))  # noqa: E731
+    try:
+        if serial:
+            for spec in todo:
+                for attempt in range(1, sweep.retries + 2):
+                    try:
+                        rec = _record(spec, execute_run(*args(spec), numba_threads=1))
+                        break
+                    except (KeyboardInterrupt, SystemExit):
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - crash: retry, then record
+                        if attempt > sweep.retries:
+                            rec = _crash_record(spec, exc, attempt, sweep)
+                done(rec)
+        elif todo:
+            mode, n_workers = _run_dask(sweep, todo, args, done, scheduler, workers, client)
+    finally:
+        if bar is not None:
+            bar.close()
+        ordered = [records[s.index] for s in specs if s.index in records]
+        tables = write_tables(sweep, ordered)
+    return SweepResult(sweep, ordered, time.perf_counter() - t0, mode, n_workers, tables)
+
+
+def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str, int]:
+    import logging
+
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    own_client = client is None
+    if client is not None:
+        mode = "client"
+    elif scheduler:
+        client = Client(scheduler)
+        mode = "scheduler"
+    else:
+        n = workers or min(default_workers(), len(todo))
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+        mode = "local-cluster"
+    if cluster is not None:
+        n_workers = len(cluster.workers)
+    else:
+        try:
+            n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+        except TypeError:  # older distributed: no n_workers argument
+            n_workers = len(client.scheduler_info().get("workers", {}))
+    try:
+        futures = {}
+        for spec in todo:
+            fut = client.submit(execute_run, *args(spec), numba_threads=1, key=f"railwear-{spec.name}-"
+                                f"{os.getpid()}-{time.time_ns()}", pure=False, retries=sweep.retries)
+            futures[fut] = spec
+        for fut in as_completed(futures):
+            spec = futures[fut]
+            try:
+                rec = _record(spec, fut.result())
+            except (KeyboardInterrupt, SystemExit):
+                raise
+            except Exception as exc:  # noqa: BLE001 - crashed after the retries, or a lost worker
+                rec = _crash_record(spec, exc, sweep.retries + 1, sweep)
+            done(rec)
+    finally:
+        if own_client:
+            try:
+                client.close()
+            finally:
+                if cluster is not None:
+                    cluster.close()
+    return mode, n_workers
+
+
+# =============================================================================================
+# tables
+# =============================================================================================
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if math.isnan(v) else repr(v)
+    return str(v)
+
+
+def write_tables(sweep: Sweep, records: list[RunRecord]) -> tuple[Path, Path, Path]:
+    """Write the results table as CSV and HDF5 and the numeric surrogate CSV (all atomically)."""
+    import h5py
+
+    csv_path, h5_path, sur_path = sweep.table_paths()
+    rows = [r.row(sweep) for r in records]
+    columns = list(rows[0]) if rows else (["run_id", "case", *sweep.columns, "status", "reason",
+                                           *sweep.outputs] + ([] if "wall_time_s" in sweep.outputs
+                                                              else ["wall_time_s"]) + ["result_file"])
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([_cell(r[c]) for c in columns])
+    with atomic_output(csv_path) as tmp:
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
+    # numbers only, complete runs: the input of `railwear surrogate`
+    num_cols = [c for c in sweep.columns
+                if all(isinstance(r[c], (int, float)) and not isinstance(r[c], bool) for r in rows)]
+    num_cols += list(sweep.outputs)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(num_cols)
+    for r in rows:
+        if r["status"] == "complete":
+            w.writerow([_cell(r[c]) for c in num_cols])
+    with atomic_output(sur_path) as tmp:
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
+    with atomic_output(h5_path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["sweep"] = sweep.name
+            f.attrs["source"] = sweep.source
+            f.attrs["base_case"] = str(sweep.base_case)
+            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            f.attrs["columns"] = ",".join(columns)
+            f.attrs["inputs"] = ",".join(sweep.columns)
+            f.attrs["outputs"] = ",".join(sweep.outputs)
+            f.attrs["n_runs"] = len(rows)
+            f.attrs["n_complete"] = sum(r["status"] == "complete" for r in rows)
+            f.create_dataset("sweep_toml", data=sweep.text)
+            g = f.create_group("table")
+            for c in columns:
+                vals = [r[c] for r in rows]
+                if vals and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                    g.create_dataset(c, data=np.asarray(vals, dtype=float))
+                else:
+                    g.create_dataset(c, data=np.asarray([_cell(v) for v in vals], dtype=object),
+                                     dtype=h5py.string_dtype())
+    return csv_path, h5_path, sur_path
+
+
+def read_table_h5(path) -> dict:
+    """The HDF5 results table as ``{column: list}`` (column order kept)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        cols = str(f.attrs["columns"]).split(",")
+        out = {}
+        for c in cols:
+            d = f["table"][c]
+            out[c] = [v.decode() if isinstance(v, bytes) else v for v in d[()].tolist()]
+    return out

@@ -1,0 +1,276 @@
+"""Parameter sweeps (cases.sweep, ``railwear sweep``): expansion, resume, failures, Dask = serial.
+
+The runs are tiny (tare wagon, 50 m of the R 300 m test curve, no irregularities, ~2 s each).
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cases.sweep import SweepError, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
+
+TINY_CASE = f"""
+[vehicle]
+load = "tare"
+[line]
+file = "{LINE.as_posix()}"
+stretch_km = [0.0, 0.05]
+[track]
+irregularity = "none"
+[output]
+figures = false
+folder = "out/unused"
+"""
+
+
+def _case(tmp_path: Path) -> Path:
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY_CASE)
+    return p
+
+
+def _sweep(tmp_path: Path, body: str, name: str = "sw", folder: str = "runs") -> Path:
+    _case(tmp_path)
+    p = tmp_path / f"{name}.toml"
+    p.write_text(f'base_case = "tiny.toml"\n{body}\n[execution]\nfolder = "{(tmp_path / folder).as_posix()}"\n')
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# expansion
+# ---------------------------------------------------------------------------------------------
+def test_paper_grid_expansion():
+    sw = load_sweep(ROOT / "cases" / "sweeps" / "paper_12x6.toml")
+    runs = expand(sw)
+    assert len(runs) == 72
+    a = sorted({r.values["a"] for r in runs})
+    k = sorted({r.values["k_outer_kN_per_m"] for r in runs})
+    assert a == [round(0.94 + 0.01 * i, 2) for i in range(12)]  # exactly 0.95, not 0.9500000000000001
+    assert k == [298.0 + 100 * i for i in range(6)]
+    # first input varies slowest; ids, names, overrides
+    assert [r.values["a"] for r in runs[:6]] == [0.94] * 6
+    assert [r.values["k_outer_kN_per_m"] for r in runs[:6]] == k
+    assert runs[0].run_id == "001" and runs[-1].name == "paper_12x6_072"
+    assert runs[7].overrides == {"wheel.a": 0.95, "vehicle.k_outer_kN_per_m": 398.0}
+    assert sw.base_case == (ROOT / "cases" / "cases" / "ruebeland_s1002.toml").resolve()
+
+
+def test_demo_sweep_and_overrides():
+    sw = load_sweep(ROOT / "cases" / "sweeps" / "demo_3x2.toml")
+    runs = expand(sw)
+    assert len(runs) == 6
+    assert runs[0].overrides["line.stretch_km"] == [0.0, 0.3]
+    from cases.sweep import build_run_case
+
+    case = build_run_case(sw.base_case, runs[5].overrides, runs[5].name)
+    assert case.name == "demo_3x2_006" and case.wheel.a == pytest.approx(1.03)
+    assert case.vehicle.k_outer == pytest.approx(598e3) and case.line.stretch == (0.0, 300.0)
+
+
+@pytest.mark.parametrize("kind", ["uniform", "lhs"])
+def test_space_filling_designs(tmp_path, kind):
+    body = """
+[[parameters]]
+path = "wheel.a"
+bounds = [0.94, 1.05]
+[[parameters]]
+path = "vehicle.k_outer_kN_per_m"
+bounds = [298.0, 798.0]
+[design]
+kind = "{kind}"
+count = 9
+seed = {seed}
+"""
+    r1 = expand(load_sweep(_sweep(tmp_path, body.format(kind=kind, seed=3), "s1")))
+    r2 = expand(load_sweep(_sweep(tmp_path, body.format(kind=kind, seed=3), "s2")))
+    r3 = expand(load_sweep(_sweep(tmp_path, body.format(kind=kind, seed=4), "s3")))
+    assert len(r1) == 9
+    pts = [(r.values["a"], r.values["k_outer_kN_per_m"]) for r in r1]
+    assert pts == [(r.values["a"], r.values["k_outer_kN_per_m"]) for r in r2]  # seed reproducible
+    assert all(0.94 <= a <= 1.05 and 298 <= k <= 798 for a, k in pts)
+    assert len(set(pts)) == 9
+    # each of the 9 strata of each input is hit once (Latin property; the GLP design has it too)
+    for j, (lo, hi) in enumerate([(0.94, 1.05), (298.0, 798.0)]):
+        strata = sorted(min(8, int((p[j] - lo) / (hi - lo) * 9)) for p in pts)
+        assert strata == list(range(9))
+    if kind == "lhs":
+        assert pts != [(r.values["a"], r.values["k_outer_kN_per_m"]) for r in r3]
+
+
+def test_list_designs_and_integer(tmp_path):
+    zipped = expand(load_sweep(_sweep(tmp_path, """
+[[parameters]]
+path = "wheel.a"
+values = [1.0, 1.02]
+[[parameters]]
+path = "wear.trips"
+values = [1.0, 2.6]
+integer = true
+[design]
+kind = "list"
+""")))
+    assert [r.overrides for r in zipped] == [{"wheel.a": 1.0, "wear.trips": 1}, {"wheel.a": 1.02, "wear.trips": 3}]
+    pts = expand(load_sweep(_sweep(tmp_path, """
+[[parameters]]
+path = "wheel.a"
+name = "factor"
+bounds = [0.9, 1.1]
+[[parameters]]
+path = "wheel.profile"
+values = ["x"]
+[design]
+kind = "list"
+points = [[0.95, "S1002"], [1.05, "S1002A103"]]
+""", "s2")))
+    assert [r.values for r in pts] == [{"factor": 0.95, "profile": "S1002"}, {"factor": 1.05, "profile": "S1002A103"}]
+
+
+@pytest.mark.parametrize("body, key, words", [
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [1.0, 1.1]\ncount = 2\nstep = 3', "parameters[0].step", "unknown key"),
+    ('[[parameters]]\npath = "wheel.aa"\nbounds = [1.0, 1.1]\ncount = 2', "parameters[0].path", "did you mean 'a'"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [1.1, 1.0]\ncount = 2', "parameters[0].bounds", "must be <"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [1.0, 1.1]', "parameters[0].count", "needs count"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [1.0, 1.1]\n[design]\nkind = "lhs"', "design.count", "needs count"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[design]\nkind = "grid"', "design.kind", "full-grid"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[outputs]\nfields = ["wear"]', "outputs.fields[0]",
+     "unknown summary field"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[execution]\nretries = -1', "execution.retries", "greater than or equal to 0"),
+])
+def test_sweep_file_errors(tmp_path, body, key, words):
+    p = tmp_path / "bad.toml"
+    _case(tmp_path)
+    p.write_text(f'base_case = "tiny.toml"\n{body}\n')
+    with pytest.raises(SweepError) as err:
+        load_sweep(p)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(f"{p}: {key}: "), msg
+    assert words in msg
+
+
+def test_missing_base_case_and_cli_one_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('base_case = "nope.toml"\n[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n')
+    with pytest.raises(SweepError, match="base_case: case file not found"):
+        load_sweep(p)
+    out = subprocess.run([sys.executable, "-m", "cases.cli", "sweep", str(p)], capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "SweepError" in out.stderr and "base_case" in out.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# running (serial, resume, failures, Dask)
+# ---------------------------------------------------------------------------------------------
+GRID = """
+[[parameters]]
+path = "vehicle.k_outer_kN_per_m"
+values = [498.0, 598.0]
+[outputs]
+fields = ["total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km"]
+"""
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("serial")
+    sw = load_sweep(_sweep(tmp, GRID))
+    res = run_sweep(sw, serial=True, progress=False)
+    return sw, res
+
+
+def _comparable(rows):
+    return [{k: v for k, v in r.items() if k not in ("wall_time_s", "result_file")} for r in rows]
+
+
+def test_serial_sweep_table(serial_run):
+    sw, res = serial_run
+    assert [r.status for r in res.records] == ["complete", "complete"], [r.reason for r in res.records]
+    rows = res.rows()
+    assert [r["k_outer_kN_per_m"] for r in rows] == [498.0, 598.0]
+    assert all(r["total_wear_area_mm2"] > 0 and r["mileage_km"] == pytest.approx(0.05) for r in rows)
+    csv_path, h5_path, sur_path = res.tables
+    h5 = read_table_h5(h5_path)
+    assert h5["case"] == ["sw_001", "sw_002"] and h5["status"] == ["complete"] * 2
+    assert h5["total_wear_area_mm2"] == [r["total_wear_area_mm2"] for r in rows]
+    header = csv_path.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["run_id", "case", "k_outer_kN_per_m", "status"]
+    from surrogate.table import read_table
+
+    t = read_table(sur_path)  # the numeric table feeds `railwear surrogate`
+    assert t.columns == ("k_outer_kN_per_m", "total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km")
+    assert t.data.shape == (2, 4)
+    for r in res.records:
+        assert Path(r.result_file) == sw.folder_abs() / f"{r.spec.name}.h5"
+
+
+def test_resume_repeats_only_the_lost_run(serial_run):
+    sw, res = serial_run
+    files = [Path(r.result_file) for r in res.records]
+    mtime0 = files[0].stat().st_mtime_ns
+    files[1].unlink()  # simulated interruption: run 002 was lost
+    ran = []
+    res2 = run_sweep(sw, serial=True, progress=False, on_record=lambda r: ran.append(r.spec.name))
+    assert ran == ["sw_002"]
+    assert [r.skipped for r in res2.records] == [True, False]
+    assert files[0].stat().st_mtime_ns == mtime0 and files[1].is_file()
+    assert _comparable(res2.rows()) == _comparable(res.rows())
+    # everything complete now: nothing runs again
+    ran.clear()
+    res3 = run_sweep(sw, serial=True, progress=False, on_record=lambda r: ran.append(r.spec.name))
+    assert ran == [] and res3.n_skipped == 2
+
+
+def test_failed_runs_are_recorded_and_others_complete(tmp_path):
+    sw = load_sweep(_sweep(tmp_path, f"""
+[[parameters]]
+path = "wheel.a"
+values = [1.0, 1.2, 1.0]
+[[parameters]]
+path = "line.file"
+values = ["{LINE.as_posix()}", "{LINE.as_posix()}", "missing_line.csv"]
+[design]
+kind = "list"
+"""))
+    res = run_sweep(sw, serial=True, progress=False)
+    st = [r.status for r in res.records]
+    assert st == ["complete", "failed", "failed"]
+    r1, r2 = res.records[1], res.records[2]
+    assert "ConfigError" in r1.reason and "wheel.a" in r1.reason
+    assert "ConfigError" in r2.reason and "line.file" in r2.reason and "missing_line.csv" in r2.reason
+    assert math.isnan(r1.outputs["total_wear_area_mm2"]) and res.records[0].outputs["total_wear_area_mm2"] > 0
+    h5 = read_table_h5(res.tables[1])
+    assert h5["status"] == st and h5["reason"][1] == r1.reason
+    sur = res.tables[2].read_text().splitlines()
+    assert len(sur) == 2  # header + the complete run (numbers only: line.file is not a column)
+    assert sur[0] == "a,total_wear_area_mm2,mileage_km"
+
+
+def test_crash_is_retried_then_recorded(tmp_path, monkeypatch):
+    import cases.sweep as mod
+
+    calls = []
+
+    def boom(*args, **kw):
+        calls.append(args[2])
+        raise RuntimeError("worker lost")
+
+    monkeypatch.setattr(mod, "execute_run", boom)
+    sw = load_sweep(_sweep(tmp_path, '[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n'))
+    res = run_sweep(sw, serial=True, progress=False)
+    assert calls == ["sw_001", "sw_001"]  # retries = 1 by default
+    assert res.records[0].status == "failed" and "RuntimeError: worker lost (after 2 attempt(s))" in res.records[0].reason
+
+
+def test_dask_local_cluster_matches_serial(serial_run, tmp_path):
+    sw_serial, res_serial = serial_run
+    sw = load_sweep(_sweep(tmp_path, GRID))
+    res = run_sweep(sw, workers=2, progress=False)
+    assert res.mode == "local-cluster" and res.n_workers == 2
+    assert _comparable(res.rows()) == _comparable(res_serial.rows())
+    assert all(Path(r.result_file).parent == sw.folder_abs() for r in res.records)
