@@ -143,11 +143,7 @@ class WagonModel:
         # wheelset height: rigid contact minus the Hertz approach under the static wheel load
         Q0 = wagon.static_wheel_load
         k_mid = int(np.argmin(np.abs(self.tables[0].y - y0)))
-        pk = self.packed[0]
-        slot = int(np.nanargmin(np.where(self.tables[0].gap[k_mid, 0] == self.tables[0].gap[k_mid, 0],
-                                         self.tables[0].gap[k_mid, 0], np.inf)))
-        approach = pk.fields[k_mid, 0, slot, 6] * Q0 ** (2.0 / 3.0) / math.cos(self.tables[0].contact_angle[k_mid, 0, slot])
-        zw = float(self.tables[0].z[k_mid]) - approach
+        zw = float(self.tables[0].z[k_mid]) - self._static_approach(self.tables[0], k_mid, Q0, E, wagon.poisson_ratio)
         roll0 = float(self.tables[0].roll[k_mid])
 
         def body(mass_body, pos, vel, omega=(0.0, 0.0, 0.0), rot=(0.0, 0.0, 0.0)):
@@ -254,6 +250,28 @@ class WagonModel:
         mbs.Assemble()
         self.track_end = float(track_sample["s"][-1])
         self.table_range = (float(self.tables[0].y[0]), float(self.tables[0].y[-1]))
+
+    @staticmethod
+    def _static_approach(table: ContactTable, k: int, load: float, E: float, nu: float) -> float:
+        """Vertical elastic approach [m] of the wheel at table node k under ``load`` [N], shared
+        by its contact points in proportion to their Hertz stiffness (points within the gap of
+        the first one), so the wagon starts near its static equilibrium."""
+        from contact.hertz import hertz_patch_array
+
+        ok = np.isfinite(table.gap[k, 0])
+        gap = table.gap[k, 0, ok]
+        A = table.curvature_A[k, 0, ok]
+        B = np.maximum(table.curvature_B[k, 0, ok], 0.5)
+        cd = np.cos(table.contact_angle[k, 0, ok])
+        d1 = hertz_patch_array(A, B, 1.0, E, nu)[3]             # approach at 1 N
+        # vertical force of the points at a common vertical approach dz: Σ ((dz - gap)·cd / d1)^1.5·cd
+        lo, hi = 0.0, 2e-3
+        for _ in range(60):
+            dz = 0.5 * (lo + hi)
+            pen = np.maximum((dz - gap) * cd, 0.0)
+            F = np.sum((pen / d1) ** 1.5 * cd)
+            lo, hi = (dz, hi) if F < load else (lo, dz)
+        return 0.5 * (lo + hi)
 
     # ------------------------------------------------------------------------------------------
     def _settings(self, end_time: float, start_time: float = 0.0):
