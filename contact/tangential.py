@@ -118,6 +118,36 @@ def _strip_sq(x, dxj, avg, aj, dd, ad):
 
 
 @njit(cache=True)
+def _patch_setup(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
+                 method_code, bound_code, ny, table):
+    """Quantities shared by the cell and totals kernels: flexibilities L1, L2, L3 (brief §3.3),
+    peak pressure p0, bound scale, strip-theory creepages ξ', η', φ' (brief §4.2 step 2), slip
+    rates ξ/L1, η/L2, φ/L3, strip width and 1/a²."""
+    pi = math.pi
+    G = shear_modulus
+    nu = poisson
+    aob = a / b
+    c11, c22, c23 = _kalker_c123(aob, nu, table)
+    L1 = 8.0 * a / (3.0 * c11 * G)
+    L2 = 8.0 * a / (3.0 * c22 * G)
+    L3 = pi * a * math.sqrt(aob) / (4.0 * c23 * G)
+    p0 = 1.5 * normal_force / (pi * a * b)
+    parabolic = bound_code == BOUND_PARABOLIC
+    pscale = 2.0 * normal_force / (pi * a * b) if parabolic else p0
+    fastrip = method_code == METHOD_FASTRIP
+    xi_p = 0.0
+    eta_p = 0.0
+    phi_p = 0.0
+    if fastrip:
+        kfac = 2.0 * (1.0 - nu) * G / (pi * pi * mu * p0)
+        xi_p = -kfac * c11 * creepage_x
+        eta_p = -kfac * c22 * creepage_y
+        phi_p = -3.0 * G * math.sqrt(a * b) * c23 * spin / (2.0 * pi * mu * p0)
+    return (L1, L2, L3, p0, pscale, parabolic, fastrip, xi_p, eta_p, phi_p, creepage_x / L1,
+            creepage_y / L2, spin / L3, 2.0 * b / ny, 1.0 / (a * a))
+
+
+@njit(cache=True)
 def patch_cells_nb(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus, poisson,
                    method_code, bound_code, px, py, slip_x, slip_y, pressure, strip_y, strip_dx):
     """FASTSIM / FaStrip cell solution of one Hertzian patch (compiled; callable from njit code).
@@ -142,33 +172,10 @@ def _patch_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modu
     parallel callers can be cached)."""
     ny, nx = px.shape
     pi = math.pi
-    G = shear_modulus
     nu = poisson
-    aob = a / b
-    c11, c22, c23 = _kalker_c123(aob, nu, table)
-    L1 = 8.0 * a / (3.0 * c11 * G)
-    L2 = 8.0 * a / (3.0 * c22 * G)
-    L3 = pi * a * math.sqrt(aob) / (4.0 * c23 * G)
-    p0 = 1.5 * normal_force / (pi * a * b)
-    parabolic = bound_code == BOUND_PARABOLIC
-    if parabolic:
-        pscale = 2.0 * normal_force / (pi * a * b)
-    else:
-        pscale = p0
-    fastrip = method_code == METHOD_FASTRIP
-    xi_p = 0.0
-    eta_p = 0.0
-    phi_p = 0.0
-    if fastrip:
-        kfac = 2.0 * (1.0 - nu) * G / (pi * pi * mu * p0)
-        xi_p = -kfac * c11 * creepage_x
-        eta_p = -kfac * c22 * creepage_y
-        phi_p = -3.0 * G * math.sqrt(a * b) * c23 * spin / (2.0 * pi * mu * p0)
-    wx0 = creepage_x / L1
-    wy0 = creepage_y / L2
-    wsp = spin / L3
-    dy = 2.0 * b / ny
-    inva2 = 1.0 / (a * a)
+    (L1, L2, L3, p0, pscale, parabolic, fastrip, xi_p, eta_p, phi_p, wx0, wy0, wsp, dy,
+     inva2) = _patch_setup(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
+                           poisson, method_code, bound_code, ny, table)
     fx = 0.0
     fy = 0.0
     mz = 0.0
@@ -274,33 +281,10 @@ def _totals_core(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_mod
     (the cell-array algorithm); 0.5 starts the march at the leading edge itself, which removes the
     first-order lag of the stick traction on coarse grids (used by the creep-force law)."""
     pi = math.pi
-    G = shear_modulus
     nu = poisson
-    aob = a / b
-    c11, c22, c23 = _kalker_c123(aob, nu, table)
-    L1 = 8.0 * a / (3.0 * c11 * G)
-    L2 = 8.0 * a / (3.0 * c22 * G)
-    L3 = pi * a * math.sqrt(aob) / (4.0 * c23 * G)
-    p0 = 1.5 * normal_force / (pi * a * b)
-    parabolic = bound_code == BOUND_PARABOLIC
-    if parabolic:
-        pscale = 2.0 * normal_force / (pi * a * b)
-    else:
-        pscale = p0
-    fastrip = method_code == METHOD_FASTRIP
-    xi_p = 0.0
-    eta_p = 0.0
-    phi_p = 0.0
-    if fastrip:
-        kfac = 2.0 * (1.0 - nu) * G / (pi * pi * mu * p0)
-        xi_p = -kfac * c11 * creepage_x
-        eta_p = -kfac * c22 * creepage_y
-        phi_p = -3.0 * G * math.sqrt(a * b) * c23 * spin / (2.0 * pi * mu * p0)
-    wx0 = creepage_x / L1
-    wy0 = creepage_y / L2
-    wsp = spin / L3
-    dy = 2.0 * b / ny
-    inva2 = 1.0 / (a * a)
+    (L1, L2, L3, p0, pscale, parabolic, fastrip, xi_p, eta_p, phi_p, wx0, wy0, wsp, dy,
+     inva2) = _patch_setup(a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
+                           poisson, method_code, bound_code, ny, table)
     mup0a = mu * p0 / a
     fx = 0.0
     fy = 0.0

@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from cases.atomic import atomic_output
 
 from surrogate import (KrigingSurrogate, SurrogateError, point_arrays, propose_infill,
                        read_table, surrogate_minimum, training_arrays)
@@ -105,16 +105,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_output(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
 
 
 def _row(names, x, **extra) -> dict:
