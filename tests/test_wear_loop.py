@@ -1,0 +1,61 @@
+"""The wear loop's step control with a stand-in for the dynamics (synthetic contact samples)."""
+import numpy as np
+import pytest
+
+from contact.profiles import s1002
+from wear.accumulate import WearSettings
+from wear.errors import WearError
+from wear.loop import LoopSettings, wear_loop
+from wear.samples import synthetic_samples
+
+
+def _simulate_factory(n=400, calls=None):
+    samples = synthetic_samples(n, seed=4, speed=12.0, dt=1e-3)
+    distance = float(np.sum(samples.speed * samples.dt))
+
+    def simulate(profiles, direction):
+        if calls is not None:
+            calls.append(direction)
+        return samples, distance, None
+
+    return simulate, distance
+
+
+@pytest.fixture(scope="module")
+def settings():
+    return WearSettings(cells=(20, 20))
+
+
+def test_steps_reach_the_mileage_exactly_with_bounded_depth(settings):
+    simulate, distance = _simulate_factory()
+    step = 2e-8
+    first = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e9, delta_d=step, max_iterations=1), settings)
+    target = 3.5 * first.iterations[0].step_distance      # three full steps and a partial one
+    res = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=target, delta_d=step), settings)
+    assert len(res.iterations) == 4
+    assert res.mileage == pytest.approx(target, rel=1e-9)
+    peaks = [it.depth.max() for it in res.iterations]
+    assert max(peaks) <= step * (1 + 1e-9)                 # no step removes more than Δd
+    assert all(p == pytest.approx(step) for p in peaks[:-1])  # all but the last are full steps
+    assert peaks[-1] == pytest.approx(0.5 * step, rel=0.05)
+    # wear accumulates: the final profile lies below the original by the summed depth
+    assert np.all(res.iterations[-1].profiles_dr <= res.initial_dr + 1e-12)
+    assert res.area.sum() > 0
+
+
+def test_round_trip_alternates_direction(settings):
+    calls = []
+    simulate, distance = _simulate_factory(calls=calls)
+    wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e9, delta_d=2e-8, round_trip=True,
+                                                    max_iterations=4), settings)
+    assert calls[:4] == ["forward", "reverse", "forward", "reverse"]
+
+
+def test_bad_settings():
+    with pytest.raises(WearError, match="mileage"):
+        LoopSettings(mileage=-1.0)
+    with pytest.raises(WearError, match="delta_d"):
+        LoopSettings(mileage=1.0, delta_d=0.0)
+    simulate, _ = _simulate_factory()
+    with pytest.raises(WearError, match="8 wheel profiles"):
+        wear_loop(simulate, [s1002()] * 4, LoopSettings(mileage=1.0))
