@@ -87,31 +87,17 @@ def _table_value(table, icase, g, nu, icoef):
 
 @njit(cache=True)
 def _kalker_kernel(aob, nu, table):
-    if aob <= 1.0:
-        g = aob
-        icase = 0
-    else:
-        g = 1.0 / aob
-        icase = 1
-    pi = math.pi
+    """C11, C22, C23 (:func:`_kalker_c123`) and C33: table, or beyond g = 0.1 the 1/g asymptote
+    matched to the table (a ≪ b) / the table's end value (a ≫ b)."""
+    c11, c22, c23 = _kalker_c123(aob, nu, table)
+    icase = 0 if aob <= 1.0 else 1
+    g = aob if icase == 0 else 1.0 / aob
     if g < 0.101:
         if icase == 0:
-            c11 = pi * pi / 4.0 / (1.0 - nu)
-            c22 = pi * pi / 4.0
-            c23 = pi * math.sqrt(g) / 3.0 / (1.0 - nu) * (1.0 + nu * (math.log(16.0 / g) - 5.0))
-            # C33 ~ 1/g asymptote, matched to the table at g = 0.1
             c33 = _table_value(table, 0, 0.101, nu, 3) * 0.101 / g
         else:
-            al = math.log(16.0 / (g * g))
-            c11 = 2.0 * pi / (al - 2.0 * nu) / g * (1.0 + (3.0 - math.log(4.0)) / (al - 2.0 * nu))
-            c22 = 2.0 * pi / g * (1.0 + (1.0 - nu) * (3.0 - math.log(4.0))
-                                  / ((1.0 - nu) * al + 2.0 * nu)) / ((1.0 - nu) * al + 2.0 * nu)
-            c23 = 2.0 * pi / 3.0 / g ** 1.5 / ((1.0 - nu) * al - 2.0 + 4.0 * nu)
             c33 = _table_value(table, 1, 0.101, nu, 3)
     else:
-        c11 = _table_value(table, icase, g, nu, 0)
-        c22 = _table_value(table, icase, g, nu, 1)
-        c23 = _table_value(table, icase, g, nu, 2)
         c33 = _table_value(table, icase, g, nu, 3)
     return c11, c22, c23, c33
 
