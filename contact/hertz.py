@@ -150,20 +150,7 @@ def _agm_k_c2(m):
 def ellipke_nb(m):
     """Complete elliptic integrals (K(m), E(m)) of parameter m in [0, 1) by the arithmetic-geometric
     mean (Abramowitz & Stegun 17.6); machine precision in < 10 iterations."""
-    a = 1.0
-    g = math.sqrt(1.0 - m)
-    c2sum = 0.5 * m  # 2^(n-1) c_n^2 for n = 0: c0^2 = m
-    pw = 0.5
-    for _ in range(40):
-        an = 0.5 * (a + g)
-        c = 0.5 * (a - g)
-        pw *= 2.0
-        c2sum += pw * c * c
-        g = math.sqrt(a * g)
-        a = an
-        if abs(c) < 1e-16 * a:
-            break
-    kk = math.pi / (2.0 * a)
+    kk, c2sum = _agm_k_c2(m)
     return kk, kk * (1.0 - c2sum)
 
 
