@@ -43,6 +43,7 @@ import threading
 import numpy as np
 from numba import njit
 
+from contact._kernel import kernel
 from contact.errors import ContactError
 from contact.kalker import _TABLE, _kalker_c123, kalker_coefficients
 from contact.tangential import solve_patches
@@ -111,7 +112,7 @@ def creep_table(poisson: float) -> np.ndarray:
     return tab
 
 
-@njit(cache=True)
+@kernel
 def _axis(v, lo, hi, n):
     """Index and weight of v on a uniform axis [lo, hi] with n nodes (clamped)."""
     f = (v - lo) / (hi - lo) * (n - 1)
@@ -125,7 +126,7 @@ def _axis(v, lo, hi, n):
     return i, f - i
 
 
-@njit(cache=True)
+@kernel
 def creep_forces_nb(table, a, b, normal_force, creepage_x, creepage_y, spin, mu, shear_modulus,
                     poisson):
     """Scalar compiled creep-force law: (fx, fy, mz) in N, N, N m acting on the wheel.

@@ -209,6 +209,46 @@ def test_remove_spin_keeps_the_axle_and_the_angular_velocity():
         assert abs(R1[2, 0]) < 1e-12
 
 
+def test_allocation_free_kernels_match_their_references():
+    """The @kernel helpers of the force element (no allocation, no reference counting) give
+    what their reference formulas give: R·exp(ε ẽ_j) for the local rotation (to 1e-15), np.interp
+    for the speed profile (clamped ends, to 1e-12)."""
+    from scipy.spatial.transform import Rotation
+
+    from wagon_model.suspension_element import _interp
+    from wagon_model.wheel_rail import local_rotation_into, rotation_into
+
+    rng = np.random.default_rng(5)
+    R, out = np.empty((3, 3)), np.empty((3, 3))
+    for _ in range(10):
+        v = rng.normal(size=3)
+        rotation_into(R, *v)
+        np.testing.assert_allclose(R, Rotation.from_rotvec(v).as_matrix(), atol=1e-14)
+        for j in range(3):
+            eps = rng.uniform(-0.1, 0.1)
+            local_rotation_into(R, j, eps, out)
+            np.testing.assert_allclose(out, R @ Rotation.from_rotvec(eps * np.eye(3)[j]).as_matrix(), atol=1e-15)
+    xp = np.cumsum(rng.uniform(0.5, 20.0, 30))
+    fp = rng.uniform(5.0, 25.0, 30)
+    for x in np.r_[xp[0] - 5.0, xp, rng.uniform(xp[0], xp[-1], 50), xp[-1] + 5.0]:
+        assert _interp(x, xp, fp) == pytest.approx(np.interp(x, xp, fp), abs=1e-12)
+
+
+def test_kernel_decorator_refuses_allocation():
+    """A @kernel function runs without numba's reference counting, so it must not allocate;
+    numba refuses to compile one that does (the rule of contact._kernel is enforced)."""
+    from numba.core.errors import NumbaError
+
+    from contact._kernel import kernel
+
+    def allocating(n):
+        return np.zeros(n).sum()
+
+    f = kernel(allocating)
+    with pytest.raises(NumbaError):
+        f(3)
+
+
 def test_discrete_track_static_and_curving(table, straight_track):
     """Discrete track (a 3-DOF sleeper under each wheelset, paper §2.2): static sleeper deflection
     = (2 Q0 + m_s g)/k_t within 0.5 % with wheel loads W/8 within 1 %; in the R = 300 m curve the

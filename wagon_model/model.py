@@ -314,7 +314,7 @@ class WagonModel:
         def susp_uf(mbs_, t, item, q, q_t):
             # ONE Python call per right-hand side, ONE compiled call inside it: suspension, drive
             # and all eight wheel-rail contacts (and the sleepers on a discrete track)
-            element_forces(np.asarray(q), np.asarray(q_t), *self._force_args)
+            element_forces(np.asarray(q, dtype=np.float64), np.asarray(q_t, dtype=np.float64), *self._force_args)
             el.calls += 1
             return self.susp_f
 
@@ -324,7 +324,7 @@ class WagonModel:
         self.susp_J = np.zeros((n6, n6))
 
         def susp_ufj(mbs_, t, item, q, q_t, f_ode2, f_ode2_t):
-            q, q_t = np.asarray(q), np.asarray(q_t)
+            q, q_t = np.asarray(q, dtype=np.float64), np.asarray(q_t, dtype=np.float64)
             suspension_jacobian(q, q_t, self.q_ref_susp, self.conn, self.node_ptr,
                                 self.node_conn, self.p_prim, self.p_sb, self.p_cp, wagon.secondary_damping,
                                 self.pivot_load, self.drive, self.contact.trk, self.contact.s0, self.contact.ds,

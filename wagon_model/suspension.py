@@ -2,8 +2,8 @@
 
 Two layers:
 
-* ``*_nb`` functions — ``@njit(cache=True)`` scalar laws ``force(deflection, velocity, p)`` that
-  read a plain float64 parameter array ``p`` (built by ``PrimarySuspension.to_array()`` etc.; index
+* ``*_nb`` functions — ``@kernel`` (:mod:`contact._kernel`: compiled, allocation-free) scalar
+  laws ``force(deflection, velocity, p)`` that read a plain float64 parameter array ``p`` (built by ``PrimarySuspension.to_array()`` etc.; index
   constants ``P_*``, ``SB_*``, ``CP_*`` in :mod:`wagon_model.parameters`). They are meant to be
   called from the single numba ``ObjectGenericODE2`` user function of the Exudyn model.
 * thin Python wrappers (same name without ``_nb``) that validate their input, accept arrays and
@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from contact._kernel import kernel
 from scipy.optimize import brentq
 
 from .errors import ParameterError
@@ -55,7 +55,7 @@ __all__ = [
 # =============================================================================================
 # smooth primitives
 # =============================================================================================
-@njit(cache=True)
+@kernel
 def smooth_ramp_nb(x, w):
     """C1 approximation of ``max(x, 0)``: 0 for x ≤ −w/2, x for x ≥ w/2, ``(x + w/2)²/(2w)`` between.
 
@@ -69,7 +69,7 @@ def smooth_ramp_nb(x, w):
     return (x + h) * (x + h) / (2.0 * w)
 
 
-@njit(cache=True)
+@kernel
 def smooth_ramp_slope_nb(x, w):
     """Derivative of :func:`smooth_ramp_nb` (continuous, piecewise linear, 0 … 1)."""
     h = 0.5 * w
@@ -80,7 +80,7 @@ def smooth_ramp_slope_nb(x, w):
     return (x + h) / w
 
 
-@njit(cache=True)
+@kernel
 def smooth_step_nb(x, w):
     """C1 cubic step 0 → 1 over ``[−w/2, w/2]`` (``3t² − 2t³``, t = x/w + 1/2)."""
     t = x / w + 0.5
@@ -91,7 +91,7 @@ def smooth_step_nb(x, w):
     return t * t * (3.0 - 2.0 * t)
 
 
-@njit(cache=True)
+@kernel
 def smooth_step_slope_nb(x, w):
     """Derivative of :func:`smooth_step_nb` [1/m]."""
     t = x / w + 0.5
@@ -100,7 +100,7 @@ def smooth_step_slope_nb(x, w):
     return 6.0 * t * (1.0 - t) / w
 
 
-@njit(cache=True)
+@kernel
 def coulomb_2d_nb(v1, v2, f_max, v_eps):
     """Regularised 2-D Coulomb friction ``F = f_max · v / √(|v|² + v_eps²)`` (resisting sign).
 
@@ -113,7 +113,7 @@ def coulomb_2d_nb(v1, v2, f_max, v_eps):
     return c * v1, c * v2
 
 
-@njit(cache=True)
+@kernel
 def coulomb_3d_nb(v1, v2, v3, f_max, v_eps):
     """3-D version of :func:`coulomb_2d_nb`; returns ``(F1, F2, F3)``."""
     if f_max <= 0.0:
@@ -125,7 +125,7 @@ def coulomb_3d_nb(v1, v2, v3, f_max, v_eps):
 # =============================================================================================
 # primary spring set
 # =============================================================================================
-@njit(cache=True)
+@kernel
 def spring_set_vertical_force_nb(dz, p):
     """Vertical force of one nested spring set [N] (≥ 0, compression positive).
 
@@ -140,7 +140,7 @@ def spring_set_vertical_force_nb(dz, p):
             + p[P_K_BUMP] * smooth_ramp_nb(dz - p[P_D_STOP], w))
 
 
-@njit(cache=True)
+@kernel
 def spring_set_vertical_stiffness_nb(dz, p):
     """dF/d(dz) of :func:`spring_set_vertical_force_nb` [N/m] (continuous, for the Jacobian)."""
     w = p[P_W_KINK]
@@ -149,7 +149,7 @@ def spring_set_vertical_stiffness_nb(dz, p):
             + p[P_K_BUMP] * smooth_ramp_slope_nb(dz - p[P_D_STOP], w))
 
 
-@njit(cache=True)
+@kernel
 def lateral_stiffness_nb(dz, p):
     """Lateral stiffness of the spring set [N/m] as a smooth step of the outer deflection.
 
@@ -160,7 +160,7 @@ def lateral_stiffness_nb(dz, p):
     return p[P_K_LAT_OUTER] + p[P_K_LAT_INNER] * smooth_step_nb(dz - p[P_D_ENGAGE], p[P_W_LAT])
 
 
-@njit(cache=True)
+@kernel
 def lateral_stop_force_nb(dy, p):
     """Lateral bump stop of the axlebox in its guide [N]: ``k_stop·(⟨dy − c⟩ − ⟨−dy − c⟩)``.
 
@@ -173,19 +173,19 @@ def lateral_stop_force_nb(dy, p):
     return p[P_K_LAT_BUMP] * (smooth_ramp_nb(dy - c, w) - smooth_ramp_nb(-dy - c, w))
 
 
-@njit(cache=True)
+@kernel
 def lateral_force_nb(dy, dz, p):
     """Lateral force ``k_y(dz)·dy`` (spring shear) + the guide's lateral bump stop [N]; C1 in (dy, dz)."""
     return lateral_stiffness_nb(dz, p) * dy + lateral_stop_force_nb(dy, p)
 
 
-@njit(cache=True)
+@kernel
 def lenoir_link_load_nb(dz, p):
     """Load carried by the Lenoir link: ``share · F_z(dz)`` [N] — [A, brief §7.2]."""
     return p[P_LENOIR_SHARE] * spring_set_vertical_force_nb(dz, p)
 
 
-@njit(cache=True)
+@kernel
 def longitudinal_stiffness_nb(dz, p):
     """Longitudinal stiffness [N/m]: Lenoir pendulum ``Q_L(dz)/L_link`` + spring shear.
 
@@ -196,7 +196,7 @@ def longitudinal_stiffness_nb(dz, p):
             + p[P_SHEAR_FACTOR] * lateral_stiffness_nb(dz, p))
 
 
-@njit(cache=True)
+@kernel
 def longitudinal_force_nb(dx, dz, p):
     """Longitudinal force [N]: ``k_x(dz)·dx`` + symmetric bump stop beyond ±clearance [P; A values].
 
@@ -208,7 +208,7 @@ def longitudinal_force_nb(dx, dz, p):
     return longitudinal_stiffness_nb(dz, p) * dx + stop
 
 
-@njit(cache=True)
+@kernel
 def lenoir_friction_force_nb(dz, vz, vy, p):
     """Lenoir-link dry friction on the axlebox guide, vertical and lateral [N].
 
@@ -221,7 +221,7 @@ def lenoir_friction_force_nb(dz, vz, vy, p):
     return coulomb_2d_nb(vz, vy, f_max, p[P_V_WIDTH])
 
 
-@njit(cache=True)
+@kernel
 def primary_spring_set_force_nb(dx, dy, dz, vx, vy, vz, p):
     """Total force of one spring set incl. Lenoir friction: ``(Fx, Fy, Fz)`` [N].
 
@@ -239,7 +239,7 @@ def primary_spring_set_force_nb(dx, dy, dz, vx, vy, vz, p):
 # =============================================================================================
 # side bearer and centre pivot
 # =============================================================================================
-@njit(cache=True)
+@kernel
 def side_bearer_normal_force_nb(dz, p):
     """Normal force of a side bearer [N] (≥ 0).
 
@@ -253,7 +253,7 @@ def side_bearer_normal_force_nb(dz, p):
             + p[SB_K_BUMP] * smooth_ramp_nb(dz - p[SB_STOP], w))
 
 
-@njit(cache=True)
+@kernel
 def side_bearer_force_nb(dz, vx, vy, p):
     """Side bearer: ``(N, Fx, Fy)`` — normal force and plate friction against ``(vx, vy)``.
 
@@ -264,7 +264,7 @@ def side_bearer_force_nb(dz, vx, vy, p):
     return n, fx, fy
 
 
-@njit(cache=True)
+@kernel
 def centre_pivot_moment_nb(wx, wy, wz, q, p):
     """Friction moment of the spherical centre pivot ``(Mx, My, Mz)`` [N m].
 

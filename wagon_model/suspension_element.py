@@ -42,11 +42,13 @@ import math
 import numpy as np
 from numba import njit
 
+from contact._kernel import kernel
+
 from wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
                                     side_bearer_force_nb)
 from wagon_model.vec3 import cross, dot, mtv, mtvi, mv, mvi
-from wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, all_wheelsets, local_rotation, project_on_track,
-                                    rotation_matrix)
+from wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, all_wheelsets, local_rotation_into,
+                                    project_on_track, rotation_into)
 
 # connection table columns: node a (moves to make deflection positive; for a primary spring set
 # the axlebox number 0…7), node b (reference frame), kind, attachment a (3; for a primary in the
@@ -60,7 +62,7 @@ N_RIGID, N_AXLEBOX = 7, 8
 N_COORD = 6 * N_RIGID + N_AXLEBOX
 
 
-@njit(cache=True)
+@kernel
 def _states(q, qt, qref, P, RR, V, W, TH, THD):
     """Positions, rotation matrices, velocities, global angular velocities of the rigid nodes;
     axlebox pitch angles and rates."""
@@ -69,16 +71,15 @@ def _states(q, qt, qref, P, RR, V, W, TH, THD):
         for j in range(3):
             P[i, j] = qref[o + j] + q[o + j]
             V[i, j] = qt[o + j]
-        Rm = rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
-        RR[i] = Rm
-        W[i, 0], W[i, 1], W[i, 2] = mv(Rm, qt[o + 3], qt[o + 4], qt[o + 5])
+        rotation_into(RR[i], qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+        W[i, 0], W[i, 1], W[i, 2] = mvi(RR, i, qt[o + 3], qt[o + 4], qt[o + 5])
     o = 6 * P.shape[0]
     for j in range(TH.size):
         TH[j] = qref[o + j] + q[o + j]
         THD[j] = qt[o + j]
 
 
-@njit(cache=True)
+@kernel
 def _generalized(RR, i, r0, r1, r2, F0, F1, F2, out):
     """Global force F and body-local torque (axes of node i) of F at lever r (global) into out[0:6]."""
     m0, m1, m2 = cross(r0, r1, r2, F0, F1, F2)
@@ -87,7 +88,7 @@ def _generalized(RR, i, r0, r1, r2, F0, F1, F2, out):
     out[3], out[4], out[5] = l0, l1, l2
 
 
-@njit(cache=True)
+@kernel
 def axlebox_point(RR, P, V, W, iw, yj, theta, theta_d, r0, r1, r2):
     """Global position, velocity and lever from the journal of the axlebox point with local
     coordinates r (axlebox axes, from the journal centre) on wheelset node ``iw`` — see the
@@ -114,7 +115,7 @@ def axlebox_point(RR, P, V, W, iw, yj, theta, theta_d, r0, r1, r2):
             V[iw, 0] + cj0 + cl0, V[iw, 1] + cj1 + cl1, V[iw, 2] + cj2 + cl2, l0, l1, l2, a0, a1, a2)
 
 
-@njit(cache=True)
+@kernel
 def _connection(k, conn, P, RR, V, W, TH, THD, p_prim, p_sb, p_cp, c_sec, pivot_load, fa, fb, out, ko):
     """Generalized forces of connection k: on body a (fa[0:6], a wheelset for a primary spring
     set, whose axlebox pitch moment goes to fa[6]) and on frame b (fb); deflections and forces
@@ -187,7 +188,7 @@ def _connection(k, conn, P, RR, V, W, TH, THD, p_prim, p_sb, p_cp, c_sec, pivot_
     out[ko, 3], out[ko, 4], out[ko, 5] = fx, fy, fz
 
 
-@njit(cache=True)
+@kernel
 def _offsets(k, conn):
     """Offsets in the element's coordinates of body a, of the pitch coordinate (−1: none) and
     of frame b of connection k."""
@@ -197,14 +198,32 @@ def _offsets(k, conn):
     return 6 * int(conn[k, C_A]), -1, ob
 
 
-@njit(cache=True)
-def _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_guess, fd):
-    """Traction force on node idn along the track tangent (proportional speed control)."""
-    buf = np.empty(N_TRACK_FIELDS)
+@kernel
+def _interp(x, xp, fp):
+    """``np.interp`` for a scalar x (clamped at the ends; xp increasing), allocation-free."""
+    n = xp.size
+    if x <= xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return fp[lo] + (fp[hi] - fp[lo]) / (xp[hi] - xp[lo]) * (x - xp[lo])
+
+
+@kernel
+def _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_guess, fd, buf):
+    """Traction force on node idn along the track tangent (proportional speed control); ``buf``
+    (N_TRACK_FIELDS,) scratch."""
     s = project_on_track(trk, s0, ds, P[idn, 0], P[idn, 1], s_guess, buf)
     ch, sh = math.cos(buf[T_HEAD]), math.sin(buf[T_HEAD])
     v_t = V[idn, 0] * ch + V[idn, 1] * sh
-    v_target = np.interp(s, speed_s, speed_v)
+    v_target = _interp(s, speed_s, speed_v)
     F = drive[1] * drive[2] * (v_target - v_t)
     F = max(-drive[3], min(drive[3], F))
     for j in range(6):
@@ -237,6 +256,7 @@ def suspension_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, 
         f[j] = 0.0
     fa = np.empty(7)
     fb = np.empty(6)
+    buf = np.empty(N_TRACK_FIELDS)
     for k in range(conn.shape[0]):
         _connection(k, conn, P, RR, V, W, TH, THD, p_prim, p_sb, p_cp, c_sec, pivot_load, fa, fb, out, k)
         oa, op, ob = _offsets(k, conn)
@@ -247,7 +267,7 @@ def suspension_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, 
             f[op] += fa[6]
     idn = int(drive[0])
     if idn >= 0:
-        s, F = _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fa)
+        s, F = _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fa, buf)
         s_state[0] = s
         s_state[1] = F
         for j in range(6):
@@ -276,9 +296,10 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
     fb = np.empty(6)
     fd0 = np.empty(6)
     fd1 = np.empty(6)
+    buf = np.empty(N_TRACK_FIELDS)
     idn = int(drive[0])
     if idn >= 0:
-        _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd0)
+        _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd0, buf)
     p0 = np.empty(3)
     v0 = np.empty(3)
     w0 = np.empty(3)
@@ -287,10 +308,10 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
         rigid = n < N_RIGID
         nd = 12 if rigid else 2
         if rigid:
-            p0[:] = P[n]
-            R0[:, :] = RR[n]
-            v0[:] = V[n]
-            w0[:] = W[n]
+            for j in range(3):
+                p0[j], v0[j], w0[j] = P[n, j], V[n, j], W[n, j]
+                for c in range(3):
+                    R0[j, c] = RR[n, j, c]
             wl0 = mtv(R0, w0[0], w0[1], w0[2])
         else:
             jb = n - N_RIGID
@@ -302,7 +323,7 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
                     P[n, d] += eps
                 elif d < 6:
                     eps = FD_EPS[1]
-                    RR[n] = local_rotation(R0, d - 3, eps)
+                    local_rotation_into(R0, d - 3, eps, RR[n])
                     W[n, 0], W[n, 1], W[n, 2] = mv(RR[n], wl0[0], wl0[1], wl0[2])
                 elif d < 9:
                     eps = FD_EPS[2]
@@ -335,14 +356,14 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
                 if op >= 0:
                     J[op, col] -= fac * (fa[6] - FA[k, 6]) / eps
             if n == idn:
-                _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd1)
+                _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd1, buf)
                 for r in range(6):
                     J[6 * n + r, col] -= fac * (fd1[r] - fd0[r]) / eps
             if rigid:
-                P[n] = p0
-                RR[n] = R0
-                V[n] = v0
-                W[n] = w0
+                for j in range(3):
+                    P[n, j], V[n, j], W[n, j] = p0[j], v0[j], w0[j]
+                    for c in range(3):
+                        RR[n, j, c] = R0[j, c]
             else:
                 TH[jb] = th0
                 THD[jb] = thd0

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from contact._kernel import kernel
 from contact.creep_law import creep_forces_nb, creep_table
 from contact.errors import ContactError
 from contact.geometry import MAX_CONTACTS, ContactTable
@@ -239,16 +240,15 @@ def parameters(mu=0.35, shear_modulus=82e9, poisson=0.28, contact_damping=10e3, 
 
 
 # ----------------------------------------------------------------------------------------------
-@njit(cache=True)
-def rotation_matrix(v0, v1, v2):
-    """Rotation matrix of the rotation vector (v0, v1, v2) (Rodrigues)."""
+@kernel
+def rotation_into(R, v0, v1, v2):
+    """Rotation matrix of the rotation vector (v0, v1, v2) (Rodrigues) into the (3, 3) array R."""
     th = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    R = np.eye(3)
     if th < 1e-12:
-        R[0, 1], R[0, 2] = -v2, v1
-        R[1, 0], R[1, 2] = v2, -v0
-        R[2, 0], R[2, 1] = -v1, v0
-        return R
+        R[0, 0], R[0, 1], R[0, 2] = 1.0, -v2, v1
+        R[1, 0], R[1, 1], R[1, 2] = v2, 1.0, -v0
+        R[2, 0], R[2, 1], R[2, 2] = -v1, v0, 1.0
+        return
     k0, k1, k2 = v0 / th, v1 / th, v2 / th
     c, s = math.cos(th), math.sin(th)
     C = 1.0 - c
@@ -261,10 +261,17 @@ def rotation_matrix(v0, v1, v2):
     R[2, 0] = k2 * k0 * C - k1 * s
     R[2, 1] = k2 * k1 * C + k0 * s
     R[2, 2] = c + k2 * k2 * C
-    return R
 
 
 @njit(cache=True)
+def rotation_matrix(v0, v1, v2):
+    """Rotation matrix of the rotation vector (v0, v1, v2) (Rodrigues), a new (3, 3) array."""
+    R = np.empty((3, 3))
+    rotation_into(R, v0, v1, v2)
+    return R
+
+
+@kernel
 def _track_at(trk, s0, ds, s, out):
     """Linear interpolation of the track fields at ``s`` into ``out`` (clamped at the ends)."""
     u = (s - s0) / ds
@@ -280,7 +287,7 @@ def _track_at(trk, s0, ds, s, out):
         out[j] = trk[k, j] * (1.0 - t) + trk[k + 1, j] * t
 
 
-@njit(cache=True)
+@kernel
 def project_on_track(trk, s0, ds, px, py, s_guess, buf):
     """Arc length of the centre-line point nearest to (px, py) by Newton from ``s_guess``."""
     s = s_guess
@@ -299,7 +306,7 @@ def project_on_track(trk, s0, ds, px, py, s_guess, buf):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
     """Interpolated slot values of one wheel at lateral ``y`` (nearest node where validity
     differs); returns False when ``y`` is outside the table."""
@@ -333,7 +340,7 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
     return inside
 
 
-@njit(cache=True)
+@kernel
 def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_out, rec,
                     buf, vals, zr, ts):
     """Contact forces of one wheelset (both wheels), see the module docstring.
@@ -488,16 +495,16 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
     return s, status
 
 
-@njit(cache=True)
-def node_pose(q, qt, qref, i, p, v, wl):
-    """Position p, velocity v, local angular velocity wl of node i (6-coordinate blocks of q, q̇
-    plus reference); returns its rotation matrix."""
+@kernel
+def node_pose(q, qt, qref, i, p, v, wl, R):
+    """Position p, velocity v, local angular velocity wl and rotation matrix R of node i
+    (6-coordinate blocks of q, q̇ plus reference)."""
     o = 6 * i
     for j in range(3):
         p[j] = qref[o + j] + q[o + j]
         v[j] = qt[o + j]
         wl[j] = qt[o + 3 + j]
-    return rotation_matrix(qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
+    rotation_into(R, qref[o + 3] + q[o + 3], qref[o + 4] + q[o + 4], qref[o + 5] + q[o + 5])
 
 
 @njit(cache=True)
@@ -517,9 +524,10 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
     buf = np.empty(N_TRACK_FIELDS)
     vals = np.empty((MAX_CONTACTS, N_TAB_FIELDS))
     zr = np.empty(2)
+    R = np.empty((3, 3))
     for i in range(n_ws):
         o = 6 * i
-        R = node_pose(q, qt, qref, i, p, v, wl)
+        node_pose(q, qt, qref, i, p, v, wl, R)
         for j in range(3):
             ts[j] = tq[3 * i + j]
             ts[3 + j] = tqt[3 * i + j]
@@ -533,19 +541,19 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
             ft[3 * i + j] = fo[6 + j]
 
 
-@njit(cache=True)
-def local_rotation(R, j, eps):
-    """R·exp(eps·ẽ_j): the rotation R followed by a small rotation about its local axis j."""
+@kernel
+def local_rotation_into(R, j, eps, out):
+    """R·exp(eps·ẽ_j) into ``out``: the rotation R followed by a small rotation about its local
+    axis j."""
     c, s = math.cos(eps), math.sin(eps)
     a, b = (j + 1) % 3, (j + 2) % 3
-    out = R.copy()
     for r in range(3):      # columns a, b of R·E with E the rotation by eps about axis j
+        out[r, j] = R[r, j]
         out[r, a] = c * R[r, a] + s * R[r, b]
         out[r, b] = -s * R[r, a] + c * R[r, b]
-    return out
 
 
-@njit(cache=True)
+@kernel
 def rotation_vector(R):
     """Rotation vector of the rotation matrix R (inverse of :func:`rotation_matrix`, |v| ≤ π)."""
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
@@ -586,14 +594,15 @@ def remove_spin(q, qt, offsets, qref):
     each wheelset node's first coordinate in q, q̇; ``qref``: the nodes' reference coordinates
     (6 per node, in the order of ``offsets``). Returns the largest spin angle removed [rad]."""
     big = 0.0
+    R = np.empty((3, 3))
+    Rn = np.empty((3, 3))
     for i in range(offsets.size):
         o = offsets[i]
         r0, r1, r2 = qref[6 * i + 3], qref[6 * i + 4], qref[6 * i + 5]
-        R = rotation_matrix(r0 + q[o + 3], r1 + q[o + 4], r2 + q[o + 5])
+        rotation_into(R, r0 + q[o + 3], r1 + q[o + 4], r2 + q[o + 5])
         th = math.atan2(-R[2, 0], R[2, 2])
         big = max(big, abs(th))
         c, s = math.cos(th), math.sin(th)
-        Rn = np.empty((3, 3))
         for a in range(3):
             # R·Ry(−θ): columns x' = c·x + s·z, y' = y, z' = −s·x + c·z
             Rn[a, 0] = c * R[a, 0] + s * R[a, 2]
@@ -668,12 +677,14 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
     pp = np.empty(3)
     vv = np.empty(3)
     ww = np.empty(3)
+    R = np.empty((3, 3))
+    Rd = np.empty((3, 3))
     ot = 6 * n_ws
     nd = 18 if discrete else 12
     nr = 9 if discrete else 6
     for i in range(n_ws):
         o = 6 * i
-        R = node_pose(q, qt, qref, i, p, v, wl)
+        node_pose(q, qt, qref, i, p, v, wl, R)
         for j in range(3):
             ts[j] = tq[3 * i + j]
             ts[3 + j] = tqt[3 * i + j]
@@ -681,17 +692,18 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
         wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec,
                         buf, vals, zr, ts)
         for d in range(nd):
-            pp[:] = p
-            vv[:] = v
-            ww[:] = wl
-            tt[:] = ts
+            for j in range(3):
+                pp[j], vv[j], ww[j] = p[j], v[j], wl[j]
+            for j in range(6):
+                tt[j] = ts[j]
             RR = R
             if d < 3:
                 eps = FD_EPS[0]
                 pp[d] += eps
             elif d < 6:
                 eps = FD_EPS[1]
-                RR = local_rotation(R, d - 3, eps)
+                local_rotation_into(R, d - 3, eps, Rd)
+                RR = Rd
             elif d < 9:
                 eps = FD_EPS[2]
                 vv[d - 6] += eps
