@@ -9,6 +9,9 @@
    its batch function), both measured in this run; median of repeats.
 3. Accuracy of the chosen step: 3 s of the same run at h = 5 ms and at h = 0.5 ms; the difference
    of the normal forces and creepages at common sample times, as % of each signal's range.
+4. The ``@kernel`` functions (contact._kernel: numba without reference counting) against the
+   same code compiled as plain ``njit``: a 600 m run of the same wagon in this process and in a
+   child process whose kernels count references (own numba cache; its compile time excluded).
 
 Run: .venv/bin/python benchmarks/bench_wagon.py [--quick]
 """
@@ -18,8 +21,40 @@ import math
 import statistics
 import sys
 import time
+from pathlib import Path
 
-import numpy as np
+
+def _use_reference_counting():
+    """Make ``contact._kernel.kernel`` a plain ``njit(cache=True)`` for this process (the
+    baseline of part 4); must run before any railwear module is imported."""
+    import atexit
+    import importlib.util
+    import os
+    import shutil
+    import tempfile
+
+    cache = tempfile.mkdtemp(prefix="railwear-refcount-")
+    atexit.register(shutil.rmtree, cache, ignore_errors=True)
+    os.environ["NUMBA_CACHE_DIR"] = cache
+    from numba import njit
+
+    path = Path(__file__).resolve().parents[1] / "contact" / "_kernel.py"
+    spec = importlib.util.spec_from_file_location("contact._kernel", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def kernel(fn=None, **options):
+        wrap = njit(cache=True, **options)
+        return wrap(fn) if fn is not None else wrap
+
+    module.kernel = kernel
+    sys.modules["contact._kernel"] = module
+
+
+if __name__ == "__main__" and "--reference-counting" in sys.argv:
+    _use_reference_counting()
+
+import numpy as np  # noqa: E402
 
 from contact.creep_law import creep_forces
 from contact.profiles import rail_60e1, s1002
@@ -204,5 +239,37 @@ def main(quick=False):
         print(f"    {name:<13} max {100 * err.max() / rng:6.2f} %   rms {100 * np.sqrt(np.mean(err**2)) / rng:6.2f} %")
 
 
+def short_run_speed() -> float:
+    """Wall-s per simulated s of the laden wagon on 600 m of the curvy track (after a warm-up run
+    that compiles or loads the kernels)."""
+    table = dynamics_table(s1002(), rail_60e1("1/40"))
+    track = curvy_track(600.0)
+    irr = TrackIrregularities("low", seed=1)
+    wagon = SgnssWagon("laden")
+    WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0).run(0.2)
+    m = WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0)
+    r = m.run((track["s"][-1] - 130.0) / V, sample_every=4)
+    return r.wall_time / r.time[-1]
+
+
+def kernel_comparison():
+    """Part 4: the 600 m run with @kernel (this process) and with reference counting (a child)."""
+    import subprocess
+
+    ours = short_run_speed()
+    child = subprocess.run([sys.executable, __file__, "--reference-counting"], capture_output=True, text=True)
+    line = [ln for ln in child.stdout.splitlines() if ln.startswith("refcount s/s ")]
+    if child.returncode != 0 or not line:
+        print(f"  reference-counting baseline failed: {child.stderr.strip().splitlines()[-1:]}")
+        return
+    base = float(line[0].split()[-1])
+    print(f"  @kernel (no reference counting) vs plain njit, 600 m: {ours:.4f} vs {base:.4f} wall-s per "
+          f"simulated s, {base / ours:.2f}× faster")
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    if "--reference-counting" in sys.argv:
+        print(f"refcount s/s {short_run_speed():.5f}")
+    else:
+        main(quick="--quick" in sys.argv)
+        kernel_comparison()
