@@ -31,6 +31,11 @@ case file's units), the design, the summary fields to collect and the execution 
     [outputs]
     fields = ["total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km"]
 
+    [checks]                          # optional: acceptance checks per run (column critical_speed_kmh)
+    stability = true                  # EN 14363 deceleration method on each run's wagon and wheels
+    # load = "tare"                   # load state of the checks (the paper: tare)
+    # v_start_kmh = 110.0, v_end_kmh = 30.0, deceleration = 0.2, hold_m = 150.0, y0_mm = 3.0
+
     [execution]
     retries = 1                       # extra attempts after a crash (not after a model failure)
     folder = "out/sweeps/paper_12x6"  # relative to the CURRENT directory (like case output folders)
@@ -84,6 +89,14 @@ is skipped and its row rebuilt from the file; a run that failed, is missing or i
 file changed the run's values) runs again. An interrupted sweep loses only the runs in progress
 (result files are written atomically).
 
+Checks (``[checks] stability = true``): after its wear run, each run's case (its profiles and
+springs, with ``checks.load``) goes through :func:`cases.checks.run_stability`; the critical
+speed becomes the output column ``critical_speed_kmh`` (as the check reports it: where the limit
+cycle dies out, or ``v_start`` if no hunting starts, ``v_end`` if it never dies out), and the
+whole check result goes to ``<folder>/<run>_checks.json`` (atomic; read back on resume, a run
+without it runs again). A check whose simulation fails marks the run failed, so the surrogate
+table only holds design points with both numbers.
+
 Failures: a run whose overrides are invalid (:class:`~cases.config.ConfigError`, e.g. a value out
 of range or a missing line file) or whose simulation fails (derailment, wear error: the result
 file is marked failed) is recorded with status ``failed`` and its reason, and the sweep goes on.
@@ -111,11 +124,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from cases.atomic import atomic_output
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
-           "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "TABLE_FIXED_COLUMNS"]
+           "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
 
 #: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>)
 SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2")
 DESIGN_KINDS = ("full-grid", "uniform", "lhs", "list")
+#: output columns filled by the ``[checks]`` of a sweep (not ResultSummary fields)
+CHECK_FIELDS = ("critical_speed_kmh",)
 #: non-input / non-output columns of the results table
 TABLE_FIXED_COLUMNS = ("run_id", "case", "status", "reason", "wall_time_s", "result_file")
 
@@ -233,6 +248,9 @@ class OutputsSection(BaseModel):
         out: list[str] = []
         for i, name in enumerate(value):
             base, _, sub = name.partition(".")
+            if base in CHECK_FIELDS:
+                raise _KeyedError(str(i), f"'{name}' is not a run-summary field: it is added by "
+                                          f"[checks] stability = true")
             if base not in SUMMARY_FIELDS:
                 close = difflib.get_close_matches(base, SUMMARY_FIELDS, n=1)
                 hint = f"did you mean '{close[0]}'? " if close else ""
@@ -249,6 +267,35 @@ class OutputsSection(BaseModel):
         if not out:
             raise ValueError("no output fields")
         return out
+
+
+class ChecksSection(BaseModel):
+    """``[checks]``: acceptance checks run for every design point after its wear run."""
+
+    model_config = _STRICT
+
+    stability: bool = Field(False, description="Run the running-stability deceleration method "
+                                               "(cases.checks.run_stability) per run; adds the output "
+                                               "column critical_speed_kmh. Default false.")
+    load: Literal["tare", "laden"] = Field("tare", description="Load state of the checks; default "
+                                                               "'tare' (the paper's checks).")
+    v_start_kmh: float = Field(110.0, gt=0.0, le=300.0, description="Start speed [km/h]; default 110.")
+    v_end_kmh: float = Field(30.0, gt=0.0, description="End speed [km/h], below v_start_kmh; default 30.")
+    deceleration: float = Field(0.2, gt=0.0, le=5.0, description="Deceleration [m/s²]; default 0.2.")
+    hold_m: float = Field(150.0, ge=0.0, description="Distance run at v_start first [m]; default 150.")
+    y0_mm: float = Field(3.0, ge=0.0, le=10.0, description="Initial lateral offset [mm]; default 3.")
+
+    @model_validator(mode="after")
+    def _speeds(self) -> "ChecksSection":
+        if self.v_end_kmh >= self.v_start_kmh:
+            raise _KeyedError("v_end_kmh", f"must be below v_start_kmh = {self.v_start_kmh:g}, "
+                                           f"got {self.v_end_kmh:g}")
+        return self
+
+    def stability_kwargs(self) -> dict:
+        """Keyword arguments of :func:`cases.checks.run_stability` (SI where it wants SI)."""
+        return {"v_start_kmh": self.v_start_kmh, "v_end_kmh": self.v_end_kmh,
+                "deceleration": self.deceleration, "hold": self.hold_m, "y0": self.y0_mm * 1e-3}
 
 
 class ExecutionSection(BaseModel):
@@ -275,6 +322,7 @@ class SweepFile(BaseModel):
     overrides: dict[str, Any] = Field(default_factory=dict,
                                       description="Case keys set in every run (dotted, file units).")
     outputs: OutputsSection = Field(default_factory=OutputsSection)
+    checks: ChecksSection = Field(default_factory=ChecksSection)
     execution: ExecutionSection = Field(default_factory=ExecutionSection)
 
     @field_validator("name")
@@ -323,6 +371,7 @@ class Sweep:
     retries: int
     folder: Path                    #: as given (relative to the cwd at run time)
     text: str = field(default="", repr=False, compare=False)
+    checks: dict | None = None      #: ``[checks]`` as plain data when a check is on, else None
 
     @property
     def columns(self) -> list[str]:
@@ -384,7 +433,7 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
             if key in seen:
                 raise SweepError(source, f"{where}.{j}", f"'{key}' is already used by parameters[{seen[key]}]")
         seen[p.column] = seen[p.path] = i
-        if p.column in TABLE_FIXED_COLUMNS or p.column in raw.outputs.fields:
+        if p.column in TABLE_FIXED_COLUMNS or p.column in raw.outputs.fields or p.column in CHECK_FIELDS:
             raise SweepError(source, f"{where}.name", f"column '{p.column}' clashes with a table column; "
                                                       f"set another name")
         params.append(Parameter(p.path, p.column, tuple(p.bounds) if p.bounds else None,
@@ -396,9 +445,11 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
             raise SweepError(source, f"overrides.{key}", reason)
         if key in seen:
             raise SweepError(source, f"overrides.{key}", f"also a parameter (parameters[{seen[key]}])")
+    checks = raw.checks.model_dump() if raw.checks.stability else None
+    outputs = tuple(raw.outputs.fields) + (CHECK_FIELDS if checks else ())
     sweep = Sweep(name=name, source=str(source), base_case=base, parameters=tuple(params), design=raw.design,
-                  overrides=overrides, outputs=tuple(raw.outputs.fields), retries=raw.execution.retries,
-                  folder=Path(raw.execution.folder or f"out/sweeps/{name}"), text=text)
+                  overrides=overrides, outputs=outputs, retries=raw.execution.retries,
+                  folder=Path(raw.execution.folder or f"out/sweeps/{name}"), text=text, checks=checks)
     _check_design(sweep)
     from cases.config import load_case
 
@@ -614,6 +665,8 @@ def build_run_case(base_case, overrides: dict, name: str):
 def _outputs_of(summary, outputs) -> dict:
     out = {}
     for f in outputs:
+        if f in CHECK_FIELDS:
+            continue
         base, _, sub = f.partition(".")
         if sub:
             out[f] = float((summary.wear_area_mm2 or {}).get(sub, math.nan)) if summary.wear_area_mm2 else math.nan
@@ -622,11 +675,51 @@ def _outputs_of(summary, outputs) -> dict:
     return out
 
 
+def checks_path(out_dir, name: str) -> Path:
+    """The JSON file of a run's ``[checks]`` results."""
+    return Path(out_dir) / f"{name}_checks.json"
+
+
+def run_checks_of(case, checks: dict, out_dir, name: str) -> tuple[dict, str]:
+    """Run the sweep's ``[checks]`` on a run's case and write ``<run>_checks.json``
+    (atomically); returns (output values by column, failure reason or "")."""
+    import json
+
+    from cases.atomic import atomic_output
+    from cases.checks import run_stability
+
+    settings = ChecksSection(**checks)
+    check_case = case.with_overrides({"vehicle.load": settings.load})
+    res = run_stability(check_case, **settings.stability_kwargs())
+    v = res.values
+    crit = v.get("critical_speed_kmh")
+    reason = "" if v.get("status") == "complete" and crit is not None else (
+        f"stability check: {v.get('detection')}; {v.get('message') or v.get('critical_speed_note')}")
+    doc = {"case_toml": case.to_toml(), "checks": checks, "stability": res.as_json()}
+    with atomic_output(checks_path(out_dir, name)) as tmp:
+        tmp.write_text(json.dumps(doc, indent=1, default=str), encoding="utf-8")
+    return {"critical_speed_kmh": float(crit) if crit is not None else math.nan}, reason
+
+
+def _read_checks(path: Path, case_toml: str, checks: dict) -> dict | None:
+    """The check outputs stored in ``path`` if they belong to this case and these settings."""
+    import json
+
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if doc.get("case_toml") != case_toml or doc.get("checks") != checks:
+            return None
+        crit = doc["stability"].get("critical_speed_kmh")
+    except (OSError, ValueError, KeyError, AttributeError):
+        return None
+    return None if crit is None else {"critical_speed_kmh": float(crit)}
+
+
 def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, outputs: tuple,
-                numba_threads: int | None = None) -> dict:
-    """Run one sweep run; returns a plain record dict (status, reason, outputs, wall_time_s,
-    result_file). Only plain data goes in and out, so it works in any Dask worker: the case and
-    the Exudyn model are built here.
+                numba_threads: int | None = None, checks: dict | None = None) -> dict:
+    """Run one sweep run (and its ``checks``, see the module doc); returns a plain record dict
+    (status, reason, outputs, wall_time_s, result_file). Only plain data goes in and out, so it
+    works in any Dask worker: the case and the Exudyn model are built here.
 
     Deterministic failures (invalid overrides, model failures) return status "failed"; other
     exceptions propagate so that the caller (Dask ``retries`` or the serial loop) tries again.
@@ -657,8 +750,19 @@ def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, output
     except (ValueError, FileNotFoundError) as exc:  # bad input met while building (profiles, line)
         return failed(exc)
     outs = _outputs_of(summary, outputs) if summary.status == "complete" else nan_out
-    return {"status": summary.status, "reason": summary.reason, "outputs": outs,
-            "wall_time_s": float(summary.wall_time_s), "result_file": str(summary.result_file or result_file)}
+    status, reason = summary.status, summary.reason
+    if checks and status == "complete":
+        try:
+            check_outs, check_reason = run_checks_of(case, checks, out_dir, name)
+        except ValueError as exc:   # the check's case is invalid (e.g. load override): deterministic
+            check_outs, check_reason = {f: math.nan for f in CHECK_FIELDS}, f"checks: {exc}"
+        outs = {**outs, **check_outs}
+        if check_reason:
+            status, reason = "failed", check_reason
+    outs = {f: outs.get(f, math.nan) for f in outputs}
+    return {"status": status, "reason": reason, "outputs": outs,
+            "wall_time_s": time.perf_counter() - t0 if checks else float(summary.wall_time_s),
+            "result_file": str(summary.result_file or result_file)}
 
 
 # =============================================================================================
@@ -686,7 +790,13 @@ def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
         summary = read_summary(path)
     except (OSError, KeyError, ValueError):
         return None
-    return {"status": "complete", "reason": "", "outputs": _outputs_of(summary, sweep.outputs),
+    outputs = _outputs_of(summary, sweep.outputs)
+    if sweep.checks:
+        checked = _read_checks(checks_path(sweep.folder_abs(), spec.name), expected, sweep.checks)
+        if checked is None:
+            return None
+        outputs.update(checked)
+    return {"status": "complete", "reason": "", "outputs": {f: outputs[f] for f in sweep.outputs},
             "wall_time_s": float(summary.wall_time_s), "result_file": str(path)}
 
 
@@ -804,7 +914,7 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
             for spec in todo:
                 for attempt in range(1, sweep.retries + 2):
                     try:
-                        rec = _record(spec, execute_run(*args(spec), numba_threads=1))
+                        rec = _record(spec, execute_run(*args(spec), numba_threads=1, checks=sweep.checks))
                         break
                     except (KeyboardInterrupt, SystemExit):
                         raise
@@ -851,8 +961,9 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
     try:
         futures = {}
         for spec in todo:
-            fut = client.submit(execute_run, *args(spec), numba_threads=1, key=f"railwear-{spec.name}-"
-                                f"{os.getpid()}-{time.time_ns()}", pure=False, retries=sweep.retries)
+            fut = client.submit(execute_run, *args(spec), numba_threads=1, checks=sweep.checks,
+                                key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
+                                retries=sweep.retries)
             futures[fut] = spec
         for fut in as_completed(futures):
             spec = futures[fut]

@@ -4,6 +4,7 @@ The runs are tiny (tare wagon, 50 m of the R 300 m test curve, no irregularities
 """
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -11,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from cases.sweep import SweepError, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
+from cases.sweep import SweepError, checks_path, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
@@ -142,6 +143,11 @@ points = [[0.95, "S1002"], [1.05, "S1002A103"]]
     ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[outputs]\nfields = ["wear"]', "outputs.fields[0]",
      "unknown summary field"),
     ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[execution]\nretries = -1', "execution.retries", "greater than or equal to 0"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[checks]\nstability = true\nv_end_kmh = 120.0',
+     "checks.v_end_kmh", "must be below v_start_kmh"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[checks]\nstabilty = true', "checks.stabilty", "unknown key"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[outputs]\nfields = ["critical_speed_kmh"]',
+     "outputs.fields[0]", "[checks] stability = true"),
 ])
 def test_sweep_file_errors(tmp_path, body, key, words):
     p = tmp_path / "bad.toml"
@@ -224,6 +230,39 @@ def test_resume_repeats_only_the_lost_run(serial_run):
     ran.clear()
     res3 = run_sweep(sw, serial=True, progress=False, on_record=lambda r: ran.append(r.spec.name))
     assert ran == [] and res3.n_skipped == 2
+
+
+CHECKED = GRID + """
+[checks]
+stability = true
+v_start_kmh = 60.0
+v_end_kmh = 40.0
+deceleration = 2.0
+hold_m = 20.0
+"""
+
+
+def test_sweep_with_stability_check_column_and_resume(tmp_path):
+    """[checks] stability = true: every run also goes through the deceleration method (tare); its
+    critical speed is the column critical_speed_kmh (within [v_end, v_start]), in the surrogate
+    table too; the check results are kept beside the run, and a run without them runs again."""
+    sw = load_sweep(_sweep(tmp_path, CHECKED))
+    assert sw.outputs[-1] == "critical_speed_kmh" and sw.checks["load"] == "tare"
+    res = run_sweep(sw, serial=True, progress=False)
+    assert [r.status for r in res.records] == ["complete", "complete"], [r.reason for r in res.records]
+    crit = [r.outputs["critical_speed_kmh"] for r in res.records]
+    assert all(40.0 <= c <= 60.0 for c in crit), crit
+    doc = json.loads(checks_path(sw.folder_abs(), "sw_001").read_text())
+    assert doc["stability"]["load"] == "tare" and doc["stability"]["v_start_kmh"] == 60.0
+    assert doc["stability"]["critical_speed_kmh"] == crit[0]
+    from surrogate.table import read_table
+
+    t = read_table(res.tables[2])
+    assert t.columns[-1] == "critical_speed_kmh" and list(t.data[:, -1]) == crit
+    checks_path(sw.folder_abs(), "sw_002").unlink()        # lost check result: that run again
+    ran = []
+    res2 = run_sweep(sw, serial=True, progress=False, on_record=lambda r: ran.append(r.spec.name))
+    assert ran == ["sw_002"] and [r.outputs["critical_speed_kmh"] for r in res2.records] == crit
 
 
 def test_failed_runs_are_recorded_and_others_complete(tmp_path):
