@@ -13,7 +13,7 @@
    same code compiled as plain ``njit``: a 600 m run of the same wagon in this process and in a
    child process whose kernels count references (own numba cache; its compile time excluded).
 
-Run: .venv/bin/python benchmarks/bench_wagon.py [--quick]
+Run: .venv/bin/python benchmarks/bench_wagon.py [--quick]   (--quick: 600 m, no part 4)
 """
 from __future__ import annotations
 
@@ -260,7 +260,8 @@ def kernel_comparison():
     child = subprocess.run([sys.executable, __file__, "--reference-counting"], capture_output=True, text=True)
     line = [ln for ln in child.stdout.splitlines() if ln.startswith("refcount s/s ")]
     if child.returncode != 0 or not line:
-        print(f"  reference-counting baseline failed: {child.stderr.strip().splitlines()[-1:]}")
+        last = (child.stderr.strip().splitlines() or ["no output"])[-1]
+        print(f"  reference-counting baseline failed: {last}")
         return
     base = float(line[0].split()[-1])
     print(f"  @kernel (no reference counting) vs plain njit, 600 m: {ours:.4f} vs {base:.4f} wall-s per "
@@ -272,4 +273,5 @@ if __name__ == "__main__":
         print(f"refcount s/s {short_run_speed():.5f}")
     else:
         main(quick="--quick" in sys.argv)
-        kernel_comparison()
+        if "--quick" not in sys.argv:   # the child compiles every kernel afresh (~25 s)
+            kernel_comparison()

@@ -9,12 +9,22 @@ time (measured with ``perf`` on one suspension connection: 85 % of the samples i
 ``NRT_incref``/``NRT_decref``). Without it a primary spring-set connection costs 94 ns instead
 of 319 ns and the wagon runs 1.3× faster, with bit-identical results.
 
-The price: a ``@kernel`` function may not allocate (no ``np.empty``, ``copy``, array results)
-and may call only other ``@kernel`` functions (or numba built-ins that do not allocate). It
-works on arrays its caller owns, so it can never free one early. numba refuses to compile a
-violation ("NRT required but not enabled" / "Only accept returning of array passed into the
-function"), so the rule is checked, not merely documented. Functions that allocate scratch
-space stay plain ``njit`` and pass it down.
+The price, three rules:
+
+* a ``@kernel`` may not allocate (no ``np.empty``, ``copy``, new arrays); numba refuses to
+  compile that ("Only accept returning of array passed into the function as argument");
+* it must never return an array, not even one of its arguments: numba compiles that, and the
+  uncounted reference crashes the caller (``tests/test_wagon_model.py`` checks every compiled
+  kernel's return type);
+* it calls only other ``@kernel`` functions or numba built-ins that do not allocate. A plain
+  ``njit`` callee inherits the NRT setting of whoever compiles it first, so which version runs
+  would depend on the call order (the same test checks that no kernel calls a plain ``njit``).
+
+A kernel works on arrays its caller owns, so it can never free one early. Views it makes (e.g.
+``RR[i]``) borrow their parent's memory. Functions that need scratch space stay plain ``njit``
+and pass it down. numba's cache does not key on the NRT flag; the cache directory is named by a
+hash of the kernel sources, this file included (:mod:`contact._numba_cache`), which keeps the two
+builds apart unless ``NUMBA_CACHE_DIR`` is set by hand.
 """
 from __future__ import annotations
 
@@ -24,6 +34,8 @@ from numba import njit
 def kernel(fn=None, **options):
     """``njit(cache=True, _nrt=False, **options)``, usable as ``@kernel`` or
     ``@kernel(inline="always")``."""
+    options = {"cache": True, **options, "_nrt": False}
+
     def wrap(f):
-        return njit(cache=True, _nrt=False, **options)(f)
+        return njit(**options)(f)
     return wrap(fn) if fn is not None else wrap

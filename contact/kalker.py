@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from contact._kernel import kernel
 from contact.errors import ContactError
 
 __all__ = ["kalker_coefficients", "kalker_coefficients_nb"]
@@ -65,7 +66,7 @@ for _k, (_ab, _ba) in enumerate(((_C11_AB, _C11_BA), (_C22_AB, _C22_BA), (_C23_A
 _TABLE.setflags(write=False)
 
 
-@njit(cache=True)
+@kernel
 def _nu_interp(c0, c1, c2, nu):
     """Quadratic Lagrange interpolation of 1/C through nu = 0, 0.25, 0.5 (CONTACT linrol)."""
     inv = ((nu - 0.25) * (nu - 0.5) * 8.0 / c0 - (nu - 0.5) * nu * 16.0 / c1
@@ -102,7 +103,7 @@ def _kalker_kernel(aob, nu, table):
     return c11, c22, c23, c33
 
 
-@njit(cache=True)
+@kernel
 def _kalker_c123(aob, nu, table):
     """C11, C22, C23 only (no allocation) -- the hot path of FASTSIM/FaStrip."""
     if aob <= 1.0:

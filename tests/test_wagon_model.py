@@ -236,7 +236,7 @@ def test_allocation_free_kernels_match_their_references():
 
 def test_kernel_decorator_refuses_allocation():
     """A @kernel function runs without numba's reference counting, so it must not allocate;
-    numba refuses to compile one that does (the rule of contact._kernel is enforced)."""
+    numba refuses to compile one that does (the first rule of contact._kernel)."""
     from numba.core.errors import NumbaError
 
     from contact._kernel import kernel
@@ -245,8 +245,69 @@ def test_kernel_decorator_refuses_allocation():
         return np.zeros(n).sum()
 
     f = kernel(allocating)
-    with pytest.raises(NumbaError):
+    with pytest.raises(NumbaError, match="Only accept returning of array|NRT required"):
         f(3)
+
+
+_KERNEL_RULES = r"""
+import importlib, pkgutil, sys
+import numpy as np
+from numba.core import types
+from numba.core.registry import CPUDispatcher
+from contact.profiles import rail_60e1, s1002
+from wagon_model.model import WagonModel
+from wagon_model.parameters import SgnssWagon
+from wagon_model.track import Track, straight
+from wagon_model.wheel_rail import dynamics_table
+
+m = WagonModel(SgnssWagon("laden"), dynamics_table(s1002(), rail_60e1("1/40")),
+               Track([straight(100.0)]).sample(0.25), 10.0)
+q = list(np.zeros(len(m.susp_f)))
+m._susp_uf(None, 0.0, 0, q, q)
+m._susp_ufj(None, 0.0, 0, q, q, -1.0, -0.01)
+n_kernels = n_compiled = 0
+for pkg in ("contact", "wear", "wagon_model"):
+    for info in pkgutil.iter_modules(importlib.import_module(pkg).__path__):
+        mod = importlib.import_module(pkg + "." + info.name)
+        for name, d in vars(mod).items():
+            if not (isinstance(d, CPUDispatcher) and d.py_func.__module__ == mod.__name__
+                    and d.targetoptions.get("_nrt") is False):
+                continue
+            n_kernels += 1
+            for cres in d.overloads.values():
+                n_compiled += 1
+                rt = cres.signature.return_type
+                parts = rt.types if isinstance(rt, types.BaseTuple) else (rt,)
+                if any(isinstance(t, types.Array) for t in parts):
+                    sys.exit(f"{mod.__name__}.{name} returns {rt}")
+            g = d.py_func.__globals__
+            plain = [n for n in d.py_func.__code__.co_names if isinstance(g.get(n), CPUDispatcher)
+                     and g[n].targetoptions.get("_nrt") is not False]
+            if plain:
+                sys.exit(f"{mod.__name__}.{name} calls plain njit {plain}")
+print("kernels", n_kernels, "compiled", n_compiled)
+"""
+
+
+def test_kernels_return_no_arrays_and_call_only_kernels(tmp_path):
+    """The other two rules of contact._kernel, on every @kernel of the package, compiled afresh
+    (own numba cache: a cached caller does not compile its callees) by the model's force and
+    Jacobian functions: no kernel returns an array (an uncounted reference would crash its
+    caller), and none calls a plain njit function (it would inherit the NRT setting of whichever
+    caller compiles it first)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "PYTHONPATH": str(root)}
+    out = subprocess.run([sys.executable, "-c", _KERNEL_RULES], capture_output=True, text=True, env=env,
+                         cwd=root, timeout=600)
+    assert out.returncode == 0, out.stderr.strip().splitlines()[-3:]
+    words = out.stdout.split()
+    n_kernels, n_compiled = int(words[words.index("kernels") + 1]), int(words[words.index("compiled") + 1])
+    assert n_kernels > 30 and n_compiled > 30, out.stdout
 
 
 def test_discrete_track_static_and_curving(table, straight_track):

@@ -186,6 +186,9 @@ class WagonModel:
             sp_s, sp_v = (np.asarray(a, float) for a in speed)
         if np.any(sp_v <= 0) or np.any(~np.isfinite(sp_v)):
             raise SimulationError("speed must be positive and finite", "speed")
+        if sp_s.ndim != 1 or sp_s.size < 2 or sp_v.shape != sp_s.shape or not np.all(np.diff(sp_s) > 0):
+            raise SimulationError("speed profile: s nodes must be ≥ 2, strictly increasing and as many "
+                                  "as the speeds", "speed")
         self.speed_s, self.speed_v = np.ascontiguousarray(sp_s), np.ascontiguousarray(sp_v)
         V0 = float(np.interp(s_start, sp_s, sp_v))
         r0 = wagon.wheel_radius

@@ -3,8 +3,9 @@
 Two layers:
 
 * ``*_nb`` functions — ``@kernel`` (:mod:`contact._kernel`: compiled, allocation-free) scalar
-  laws ``force(deflection, velocity, p)`` that read a plain float64 parameter array ``p`` (built by ``PrimarySuspension.to_array()`` etc.; index
-  constants ``P_*``, ``SB_*``, ``CP_*`` in :mod:`wagon_model.parameters`). They are meant to be
+  laws ``force(deflection, velocity, p)`` that read a plain float64 parameter array ``p``
+  (built by ``PrimarySuspension.to_array()`` etc.; index constants ``P_*``, ``SB_*``, ``CP_*``
+  in :mod:`wagon_model.parameters`). They are meant to be
   called from the single numba ``ObjectGenericODE2`` user function of the Exudyn model.
 * thin Python wrappers (same name without ``_nb``) that validate their input, accept arrays and
   parameter dataclasses, and raise :class:`~wagon_model.errors.ParameterError` naming the argument.
@@ -26,8 +27,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from contact._kernel import kernel
 from scipy.optimize import brentq
+
+from contact._kernel import kernel
 
 from .errors import ParameterError
 from .parameters import (

@@ -543,8 +543,8 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
 
 @kernel
 def local_rotation_into(R, j, eps, out):
-    """R·exp(eps·ẽ_j) into ``out``: the rotation R followed by a small rotation about its local
-    axis j."""
+    """R·exp(eps·ẽ_j) into ``out`` (not R itself): the rotation R followed by a small rotation
+    about its local axis j."""
     c, s = math.cos(eps), math.sin(eps)
     a, b = (j + 1) % 3, (j + 2) % 3
     for r in range(3):      # columns a, b of R·E with E the rotation by eps about axis j
