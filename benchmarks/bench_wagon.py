@@ -160,16 +160,23 @@ def numpy_contact(m: WagonModel, q, qt):
     return f
 
 
-def main(quick=False):
+def timed_run(length: float):
+    """The laden wagon over ``length`` m of the curvy track after a 0.2 s warm-up run (numba
+    cache load or compile, creep table): (setup, model, result); setup = (wagon, table, track,
+    irregularities)."""
     table = dynamics_table(s1002(), rail_60e1("1/40"))
-    track = curvy_track(600.0 if quick else 2000.0)
+    track = curvy_track(length)
     irr = TrackIrregularities("low", seed=1)
     wagon = SgnssWagon("laden")
+    WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0).run(0.2)
     m = WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0)
-    m.run(0.2)  # warm-up (numba cache load, creep table)
-    m = WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0)
-    t_stretch = (track["s"][-1] - 130.0) / V
-    r = m.run(t_stretch, sample_every=4)
+    r = m.run((track["s"][-1] - 130.0) / V, sample_every=4)
+    return (wagon, table, track, irr), m, r
+
+
+def main(quick=False):
+    (wagon, table, track, irr), m, r = timed_run(600.0 if quick else 2000.0)
+    t_stretch = r.time[-1]
     wall = r.wall_time
     print(f"wagon (laden, {wagon.total_mass / 1e3:.1f} t) on {r.s[-1] - r.s[0]:.0f} m curvy track with ERRI low "
           f"irregularities at {V * 3.6:.0f} km/h; generalized-α, h = 5 ms, modified Newton")
@@ -240,15 +247,8 @@ def main(quick=False):
 
 
 def short_run_speed() -> float:
-    """Wall-s per simulated s of the laden wagon on 600 m of the curvy track (after a warm-up run
-    that compiles or loads the kernels)."""
-    table = dynamics_table(s1002(), rail_60e1("1/40"))
-    track = curvy_track(600.0)
-    irr = TrackIrregularities("low", seed=1)
-    wagon = SgnssWagon("laden")
-    WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0).run(0.2)
-    m = WagonModel(wagon, table, track, V, irregularities=irr, s_start=12.0)
-    r = m.run((track["s"][-1] - 130.0) / V, sample_every=4)
+    """Wall-s per simulated s of :func:`timed_run` over 600 m."""
+    r = timed_run(600.0)[2]
     return r.wall_time / r.time[-1]
 
 

@@ -110,6 +110,7 @@ import dataclasses
 import datetime as _dt
 import difflib
 import io
+import json
 import math
 import os
 import time
@@ -683,9 +684,6 @@ def checks_path(out_dir, name: str) -> Path:
 def run_checks_of(case, checks: dict, out_dir, name: str) -> tuple[dict, str]:
     """Run the sweep's ``[checks]`` on a run's case and write ``<run>_checks.json``
     (atomically); returns (output values by column, failure reason or "")."""
-    import json
-
-    from cases.atomic import atomic_output
     from cases.checks import run_stability
 
     settings = ChecksSection(**checks)
@@ -703,8 +701,6 @@ def run_checks_of(case, checks: dict, out_dir, name: str) -> tuple[dict, str]:
 
 def _read_checks(path: Path, case_toml: str, checks: dict) -> dict | None:
     """The check outputs stored in ``path`` if they belong to this case and these settings."""
-    import json
-
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
         if doc.get("case_toml") != case_toml or doc.get("checks") != checks:
