@@ -30,10 +30,10 @@ import numba
 import numpy as np
 from numba import njit
 
-from contact.creep_law import creep_forces, creep_forces_batch_nb, creep_forces_nb, creep_table
-from contact.kalker import kalker_coefficients
-from contact import tangential
-from contact.tangential import solve_patch, solve_patches
+from railwear.contact.creep_law import creep_forces, creep_forces_batch_nb, creep_forces_nb, creep_table
+from railwear.contact.kalker import kalker_coefficients
+from railwear.contact import tangential
+from railwear.contact.tangential import solve_patch, solve_patches
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT.parent / "shared" / "reference" / "contact" / "hertzian_sweep_40kN.json"

@@ -15,8 +15,8 @@ import time
 import numpy as np
 from scipy.optimize import brentq
 
-from contact.geometry import WheelsetTrack
-from contact.profiles import MM, rail_60e1, s1002, s1002_scaled
+from railwear.contact.geometry import WheelsetTrack
+from railwear.contact.profiles import MM, rail_60e1, s1002, s1002_scaled
 
 
 def numpy_sweep(wt: WheelsetTrack, y_values):

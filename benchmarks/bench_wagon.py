@@ -39,7 +39,7 @@ def _use_reference_counting():
     from numba import njit
 
     path = Path(__file__).resolve().parents[1] / "contact" / "_kernel.py"
-    spec = importlib.util.spec_from_file_location("contact._kernel", path)
+    spec = importlib.util.spec_from_file_location("railwear.contact._kernel", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
 
@@ -48,7 +48,7 @@ def _use_reference_counting():
         return wrap(fn) if fn is not None else wrap
 
     module.kernel = kernel
-    sys.modules["contact._kernel"] = module
+    sys.modules["railwear.contact._kernel"] = module
 
 
 if __name__ == "__main__" and "--reference-counting" in sys.argv:
@@ -56,13 +56,13 @@ if __name__ == "__main__" and "--reference-counting" in sys.argv:
 
 import numpy as np  # noqa: E402
 
-from contact.creep_law import creep_forces
-from contact.profiles import rail_60e1, s1002
-from wagon_model.irregularities import TrackIrregularities
-from wagon_model.model import WagonModel
-from wagon_model.parameters import SgnssWagon
-from wagon_model.track import Track, arc, clothoid, straight
-from wagon_model.wheel_rail import (F_A1, F_B1, F_D1, F_DELTA, F_GAP, F_LEVER, F_RADIUS, F_VALID,
+from railwear.contact.creep_law import creep_forces
+from railwear.contact.profiles import rail_60e1, s1002
+from railwear.wagon_model.irregularities import TrackIrregularities
+from railwear.wagon_model.model import WagonModel
+from railwear.wagon_model.parameters import SgnssWagon
+from railwear.wagon_model.track import Track, arc, clothoid, straight
+from railwear.wagon_model.wheel_rail import (F_A1, F_B1, F_D1, F_DELTA, F_GAP, F_LEVER, F_RADIUS, F_VALID,
                                     F_WEIGHT, F_WHEEL_Y, P_B0, P_DAMP, P_G, P_MU, P_NU, P_VMIN, T_CANT,
                                     T_HEAD, T_X, T_Y, T_YL, T_YR, T_ZL, T_ZR, dynamics_table)
 
@@ -88,7 +88,7 @@ def numpy_contact(m: WagonModel, q, qt):
     """Plain-numpy version of wagon_model.wheel_rail.all_wheelsets (same algorithm; one rail
     inclination, rigid track)."""
     el = m.contact
-    from wagon_model.wheel_rail import rotation_matrix  # noqa: F401 (numba; not used here)
+    from railwear.wagon_model.wheel_rail import rotation_matrix  # noqa: F401 (numba; not used here)
     n = len(el.nodes)
     f = np.zeros(6 * n)
     par = el.par
@@ -230,7 +230,7 @@ def main(quick=False):
     a, b = res[5e-3], res[5e-4]
     n = min(a.time.size, b.time.size)
     print("  step accuracy, 6 s at h = 5 ms vs 0.5 ms (max difference as % of the signal range, 8 wheels):")
-    from wagon_model.wheel_rail import R_ETA, R_N, R_SPIN, R_XI
+    from railwear.wagon_model.wheel_rail import R_ETA, R_N, R_SPIN, R_XI
 
     def carrying(res, j):
         """Per wheel, the value at the contact point carrying the largest normal force."""

@@ -24,11 +24,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from contact.profiles import s1002  # noqa: E402
-from contact.tangential import solve_patch  # noqa: E402
-from wear.accumulate import WearSettings, accumulate_wear  # noqa: E402
-from wear.depth import NOMINAL_RADIUS, RHO_STEEL, patch_profile_depth  # noqa: E402
-from wear.samples import synthetic_samples, wheel_sides  # noqa: E402
+from railwear.contact.profiles import s1002  # noqa: E402
+from railwear.contact.tangential import solve_patch  # noqa: E402
+from railwear.wear.accumulate import WearSettings, accumulate_wear  # noqa: E402
+from railwear.wear.depth import NOMINAL_RADIUS, RHO_STEEL, patch_profile_depth  # noqa: E402
+from railwear.wear.samples import synthetic_samples, wheel_sides  # noqa: E402
 
 PATCHES_PER_SAMPLE = 8 * (1 + 0.3 + 0.05)     # synthetic_samples defaults
 

@@ -75,8 +75,8 @@ def _parse_sets(sets) -> tuple[dict, dict]:
 
 
 def wear_area(load, a, k_outer, stretch, primary, extra) -> float:
-    from cases.config import parse_case
-    from cases.run import run_case
+    from railwear.cases.config import parse_case
+    from railwear.cases.run import run_case
 
     text = _case_text(load, a, k_outer, stretch, primary, extra)
     case = parse_case(text, source=f"y25_a{a:g}_k{k_outer:g}.toml", base_dir=CASES)
@@ -102,13 +102,13 @@ def wear_figures(stretch, primary, extra, combos=FULL) -> dict:
 
 
 def part_curve(args, primary, extra):
-    from contact.profiles import rail_60e1, s1002
-    from wagon_model.model import WagonModel
-    from wagon_model.parameters import CentrePivot, PrimarySuspension, SgnssWagon, SideBearer
-    from wagon_model.suspension import outer_spring_force
-    from wagon_model.suspension_element import O_FRICTION_X, O_SLIDER
-    from wagon_model.track import Track, arc, clothoid, straight
-    from wagon_model.wheel_rail import dynamics_table
+    from railwear.contact.profiles import rail_60e1, s1002
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.parameters import CentrePivot, PrimarySuspension, SgnssWagon, SideBearer
+    from railwear.wagon_model.suspension import outer_spring_force
+    from railwear.wagon_model.suspension_element import O_FRICTION_X, O_SLIDER
+    from railwear.wagon_model.track import Track, arc, clothoid, straight
+    from railwear.wagon_model.wheel_rail import dynamics_table
 
     table = dynamics_table(s1002(), rail_60e1("1/40"))
     R, V = 300.0, 40 / 3.6
@@ -174,14 +174,14 @@ def part_sensitivity(args, primary, extra):
 
 
 def _check_case(a, primary, extra, load="tare", inclination="line"):
-    from cases.config import parse_case
+    from railwear.cases.config import parse_case
 
     text = _case_text(load, a, 498, (0.0, 1.0), primary, extra, irregularity="none", inclination=inclination)
     return parse_case(text, source=f"check_a{a:g}.toml", base_dir=CASES)
 
 
 def part_stability(args, primary, extra):
-    from cases.checks import run_stability, run_track_shift
+    from railwear.cases.checks import run_stability, run_track_shift
 
     print("\n## Empty wagon: deceleration method and track shift")
     for a in args.a or (1.00, 1.03):
@@ -212,7 +212,7 @@ TRIED = {"lenoir_stick_stiffness 10 / 20 MN/m": "70.0 / 70.1", "side_bearer.prel
 
 
 def part_calibrate(args, primary, extra):
-    from cases.checks import run_stability
+    from railwear.cases.checks import run_stability
 
     print(f"\n## Calibration: tare S1002 critical speed (deceleration method from {args.y0_mm:g} mm at "
           f"{args.v_start:g} km/h), reference 91 km/h (paper); parameter k_long_bump (longitudinal guide stop)")

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wagon_model import checks as ck
+from railwear.wagon_model import checks as ck
 
 TESTS = ("twist", "stability", "track-shift")
 #: every test ``run_checks`` accepts ("all" on the command line means TESTS: the EN 14363 ones)
@@ -89,8 +89,8 @@ TABLE_Y_MAX = 24e-3
 
 
 def _setup(case):
-    from cases.run import rail_profile, wagon, wheel_profiles
-    from wagon_model.wheel_rail import dynamics_table
+    from railwear.cases.run import rail_profile, wagon, wheel_profiles
+    from railwear.wagon_model.wheel_rail import dynamics_table
 
     wheels = wheel_profiles(case)
     rail = rail_profile(case)
@@ -113,9 +113,9 @@ def run_twist(case, layout: ck.TwistLayout = ck.TwistLayout(), shims: str = "sta
               setup=None) -> CheckResult:
     """Twist test (see the module doc). Runs until the trailing wheelset is ``past_ramp`` m
     beyond the end of the twist ramp. ``shims``: 'standard' | 'paper' | 'none'."""
-    from wagon_model.errors import SimulationError
-    from wagon_model.model import WagonModel
-    from wagon_model.wheel_rail import R_FLAT, R_FVERT
+    from railwear.wagon_model.errors import SimulationError
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.wheel_rail import R_FLAT, R_FVERT
 
     t0 = time.perf_counter()
     wg, tables = setup or _setup(case)
@@ -200,11 +200,11 @@ def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 30.0, dec
     5 mm at 120 km/h both give 88.9 km/h for the tare S1002 wagon), ``hold`` [m] run at ``v_start`` first (the
     limit cycle needs ~2–4 s to grow from the 3 mm offset), ``step`` [s] the time step (default
     ``min(case step, DYNAMIC_STEP_MAX)``)."""
-    from contact.conicity import equivalent_conicity
-    from wagon_model.errors import SimulationError
-    from wagon_model.model import WagonModel
-    from wagon_model.simulate import travel_time
-    from wagon_model.track import Track, straight
+    from railwear.contact.conicity import equivalent_conicity
+    from railwear.wagon_model.errors import SimulationError
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.simulate import travel_time
+    from railwear.wagon_model.track import Track, straight
 
     t0 = time.perf_counter()
     wg, tables = setup or _setup(case)
@@ -285,10 +285,10 @@ def run_track_shift(case, speeds_kmh=ck.TRACK_SHIFT_SPEEDS_KMH, length: float = 
     ``length`` m evaluated. ``pass`` is judged at the speeds ≤ ``v_adm_check_kmh`` (110 km/h =
     100 + 10 for v_adm = 100 km/h); 132 km/h exceeds the wagon's admissible speed, the paper
     also reports it above the limit."""
-    from wagon_model.errors import SimulationError
-    from wagon_model.irregularities import TrackIrregularities
-    from wagon_model.model import WagonModel
-    from wagon_model.track import Track, straight
+    from railwear.wagon_model.errors import SimulationError
+    from railwear.wagon_model.irregularities import TrackIrregularities
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.track import Track, straight
 
     t0 = time.perf_counter()
     wg, tables = setup or _setup(case)
@@ -361,7 +361,7 @@ def run_linear(case, v_min_kmh: float = 10.0, v_max_kmh: float = 200.0, v_step_k
                settle_time: float = 1.0) -> CheckResult:
     """Linear stability (see the module doc) over ``v_min_kmh … v_max_kmh`` in ``v_step_kmh``,
     with the model's friction and friction-free; critical speeds bisected to 0.1 km/h."""
-    from wagon_model import linear_stability as lsm
+    from railwear.wagon_model import linear_stability as lsm
 
     t0 = time.perf_counter()
     speeds_kmh = linear_speeds_kmh(v_min_kmh, v_max_kmh, v_step_kmh)
@@ -510,7 +510,7 @@ def write_hdf5(path, case, results: list[CheckResult]) -> None:
 
     import h5py
 
-    from cases.atomic import atomic_output
+    from railwear.cases.atomic import atomic_output
 
     with atomic_output(path) as tmp:
         with h5py.File(tmp, "w") as f:

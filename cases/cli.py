@@ -21,12 +21,12 @@ class UserInputError(Exception):
 
 def _user_errors() -> tuple[type[BaseException], ...]:
     errors: list[type[BaseException]] = [UserInputError, FileNotFoundError, IsADirectoryError]
-    from contact.errors import ContactError, ProfileError
+    from railwear.contact.errors import ContactError, ProfileError
 
     errors += [ProfileError, ContactError]
-    for mod, name in [("cases.config", "ConfigError"), ("wear.errors", "WearError"), ("cases.line", "LineError"),
-                      ("surrogate.errors", "SurrogateError"), ("cases.sweep", "SweepError"),
-                      ("wagon_model.errors", "SimulationError")]:
+    for mod, name in [("railwear.cases.config", "ConfigError"), ("railwear.wear.errors", "WearError"), ("railwear.cases.line", "LineError"),
+                      ("railwear.surrogate.errors", "SurrogateError"), ("railwear.cases.sweep", "SweepError"),
+                      ("railwear.wagon_model.errors", "SimulationError")]:
         try:
             errors.append(getattr(importlib.import_module(mod), name))
         except (ImportError, AttributeError):
@@ -43,9 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
-            module = importlib.import_module(f"cases.commands.{name}")
+            module = importlib.import_module(f"railwear.cases.commands.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"cases.commands.{name}":
+            if exc.name == f"railwear.cases.commands.{name}":
                 continue  # subcommand not shipped in this build
             raise
         module.add_parser(sub)

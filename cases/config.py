@@ -128,8 +128,8 @@ def _resolve_file(value: str, info: ValidationInfo, suffixes: tuple[str, ...] | 
 
 def _wheel_name(value: str) -> str:
     """Canonical wheel-profile name (validated by contact.profiles.parse_wheel_name)."""
-    from contact.errors import ProfileError
-    from contact.profiles import parse_wheel_name
+    from railwear.contact.errors import ProfileError
+    from railwear.contact.profiles import parse_wheel_name
 
     try:
         parse_wheel_name(value)
@@ -194,7 +194,7 @@ class VehicleSection(BaseModel):
     @field_validator("primary")
     @classmethod
     def _primary_names(cls, value: dict[str, float]) -> dict[str, float]:
-        from wagon_model.parameters import PrimarySuspension
+        from railwear.wagon_model.parameters import PrimarySuspension
 
         names = [f.name for f in dataclasses.fields(PrimarySuspension)]
         for key in value:
@@ -208,7 +208,7 @@ class VehicleSection(BaseModel):
     @field_validator("side_bearer", "centre_pivot")
     @classmethod
     def _secondary_names(cls, value: dict[str, float], info: ValidationInfo) -> dict[str, float]:
-        from wagon_model.parameters import CentrePivot, SideBearer
+        from railwear.wagon_model.parameters import CentrePivot, SideBearer
 
         klass = SideBearer if info.field_name == "side_bearer" else CentrePivot
         names = [f.name for f in dataclasses.fields(klass)]
@@ -237,8 +237,8 @@ class VehicleSection(BaseModel):
             raise _KeyedError(key, f"k_outer + k_inner must be <= {K_SUM_MAX_KN_PER_M:g} kN/m, got "
                                    f"{self.k_outer_kN_per_m:g} + {k_inner:g} = {total:g}")
         # let the model's own parameter checks run now, before any simulation
-        from wagon_model.errors import ParameterError
-        from wagon_model.parameters import CentrePivot, LoadState, PrimarySuspension, SgnssWagon, SideBearer
+        from railwear.wagon_model.errors import ParameterError
+        from railwear.wagon_model.parameters import CentrePivot, LoadState, PrimarySuspension, SgnssWagon, SideBearer
 
         try:
             primary = PrimarySuspension(k_outer=self.k_outer_kN_per_m * 1e3, k_inner=k_inner * 1e3,
@@ -278,7 +278,7 @@ def _parameter_key(exc, table: str, given: dict, fallback: str) -> str:
 
 
 def _wagon_scalar_fields() -> list[str]:
-    from wagon_model.parameters import SgnssWagon
+    from railwear.wagon_model.parameters import SgnssWagon
 
     out = []
     for f in dataclasses.fields(SgnssWagon):
@@ -385,8 +385,8 @@ class RailSection(BaseModel):
     @field_validator("inclination")
     @classmethod
     def _inclination(cls, value: str) -> str:
-        from contact.errors import ProfileError
-        from contact.profiles import parse_inclination
+        from railwear.contact.errors import ProfileError
+        from railwear.contact.profiles import parse_inclination
 
         if isinstance(value, str) and value.strip().lower() == "line":
             return "line"
@@ -724,7 +724,7 @@ class Case:
     # ---- construction ------------------------------------------------------------------
     @classmethod
     def _from_raw(cls, raw: CaseFile, source: str, base_dir: Path) -> "Case":
-        from contact.profiles import parse_inclination, parse_wheel_name
+        from railwear.contact.profiles import parse_inclination, parse_wheel_name
 
         v, w, r, ln = raw.vehicle, raw.wheel, raw.rail, raw.line
         t, c, we, so, o = raw.track, raw.contact, raw.wear, raw.solver, raw.output

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cases.atomic import atomic_output
-from contact.conicity import equivalent_conicity
-from contact.geometry import LEFT, RIGHT, ContactTable, WheelsetTrack
-from contact.profiles import MM
+from railwear.cases.atomic import atomic_output
+from railwear.contact.conicity import equivalent_conicity
+from railwear.contact.geometry import LEFT, RIGHT, ContactTable, WheelsetTrack
+from railwear.contact.profiles import MM
 
 AMPLITUDES_MM = np.arange(1.0, 10.0 + 1e-9, 1.0)
 

@@ -35,9 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cases.atomic import atomic_output
-from wagon_model.errors import TrackError
-from wagon_model.track import Segment, Track, equilibrium_superelevation
+from railwear.cases.atomic import atomic_output
+from railwear.wagon_model.errors import TrackError
+from railwear.wagon_model.track import Segment, Track, equilibrium_superelevation
 
 __all__ = ["LineError", "Line", "LineSegment", "load_line", "plot_line", "line_statistics",
            "SEGMENT_COLUMNS", "SAMPLE_COLUMNS"]

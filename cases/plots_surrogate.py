@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.optimise import conditional_argmin
+from railwear.surrogate.optimise import conditional_argmin
 
 
 def _pyplot():

@@ -25,7 +25,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from cases.atomic import atomic_output
+from railwear.cases.atomic import atomic_output
 
 WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
 
@@ -88,7 +88,7 @@ def write_result(path, *, case_name: str, case_toml: str, status: str, reason: s
 def _thinned(samples, thin: int):
     from dataclasses import fields
 
-    from wear.samples import ContactSamples
+    from railwear.wear.samples import ContactSamples
 
     kw = {fl.name: (getattr(samples, fl.name)[::thin] if getattr(samples, fl.name) is not None else None)
           for fl in fields(samples)}

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cases.line import load_line
-from cases.results import WHEEL_NAMES, ResultSummary, write_result
-from contact.profile_io import load_profile
-from contact.profiles import rail_by_name, s1002_scaled, wheel_by_name
+from railwear.cases.line import load_line
+from railwear.cases.results import WHEEL_NAMES, ResultSummary, write_result
+from railwear.contact.profile_io import load_profile
+from railwear.contact.profiles import rail_by_name, s1002_scaled, wheel_by_name
 
 
 # ----------------------------------------------------------------------------------------------
@@ -73,7 +73,7 @@ def rail_source(case):
 def wagon(case):
     from dataclasses import fields
 
-    from wagon_model.parameters import CentrePivot, DiscreteTrack, PrimarySuspension, SgnssWagon, SideBearer
+    from railwear.wagon_model.parameters import CentrePivot, DiscreteTrack, PrimarySuspension, SgnssWagon, SideBearer
 
     prim = PrimarySuspension(k_outer=case.vehicle.k_outer, k_total=case.vehicle.k_outer + case.vehicle.k_inner,
                              **(case.vehicle.primary_overrides or {}))
@@ -120,7 +120,7 @@ def build_route(line, stretch, ds: float = 0.05) -> Route:
     fwd = sub.track.sample(ds)
     sp = (np.asarray(sub.speed_s, float), np.asarray(sub.speed_v, float))
     # reverse: mirror chainage, negate curvature and superelevation
-    from wagon_model.track import Track
+    from railwear.wagon_model.track import Track
 
     s = fwd["s"]
     s_rev = (s[-1] - s[::-1]) + s[0]
@@ -146,14 +146,14 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
     enabled, the figures. ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
     (tests) raises inside the loop after that many iterations to exercise the failure path."""
-    from contact.creep_law import creep_table
-    from wagon_model.errors import WagonModelError
-    from wagon_model.irregularities import TrackIrregularities
-    from wagon_model.simulate import simulate_stretch
-    from wear.accumulate import WearSettings
-    from wear.depth import WearModel
-    from wear.errors import WearError
-    from wear.loop import LoopSettings, wear_loop
+    from railwear.contact.creep_law import creep_table
+    from railwear.wagon_model.errors import WagonModelError
+    from railwear.wagon_model.irregularities import TrackIrregularities
+    from railwear.wagon_model.simulate import simulate_stretch
+    from railwear.wear.accumulate import WearSettings
+    from railwear.wear.depth import WearModel
+    from railwear.wear.errors import WearError
+    from railwear.wear.loop import LoopSettings, wear_loop
 
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else Path(case.output.folder)
@@ -176,7 +176,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     law = "usfd" if case.wear.law.startswith("usfd") else "archard"
     model = WearModel(law=law)
     if case.wear.law == "usfd-continuous":
-        from wear.laws import UsfdParams
+        from railwear.wear.laws import UsfdParams
         model = WearModel(law="usfd", usfd=UsfdParams(variant="continuous"))
     wmethod, wbound = wear_method(case.contact.method)
     wsettings = WearSettings(model=model, method=wmethod, bound=wbound,
@@ -255,8 +255,8 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
     profile of the most worn wheel (Fig. 14), and the line (Fig. 3) when ``line`` is given."""
     import h5py
 
-    from contact.profiles import WheelProfile
-    from wear.report import plot_profiles, plot_wear_depth
+    from railwear.contact.profiles import WheelProfile
+    from railwear.wear.report import plot_profiles, plot_wear_depth
 
     out_dir = Path(out_dir)
     stem = Path(result_file).stem
@@ -279,7 +279,7 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
                   title=f"{name}: wheel {WHEEL_NAMES[w]} after {mileage:.2f} km")
     files.append(str(p))
     if line is not None:
-        from cases.line import plot_line
+        from railwear.cases.line import plot_line
         p = out_dir / f"{stem}_line.png"
         plot_line(line, p)
         files.append(str(p))

@@ -122,7 +122,7 @@ from typing import Any, Callable, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from cases.atomic import atomic_output
+from railwear.cases.atomic import atomic_output
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
            "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
@@ -244,7 +244,7 @@ class OutputsSection(BaseModel):
     @field_validator("fields")
     @classmethod
     def _fields(cls, value: list[str]) -> list[str]:
-        from cases.results import WHEEL_NAMES
+        from railwear.cases.results import WHEEL_NAMES
 
         out: list[str] = []
         for i, name in enumerate(value):
@@ -453,7 +453,7 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
                   overrides=overrides, outputs=outputs, retries=raw.execution.retries,
                   folder=Path(raw.execution.folder or f"out/sweeps/{name}"), text=text, checks=checks)
     _check_design(sweep)
-    from cases.config import load_case
+    from railwear.cases.config import load_case
 
     load_case(base)  # a broken base case is reported now (ConfigError), not once per run
     return sweep
@@ -474,7 +474,7 @@ def _check_case_key(path: str) -> str:
     """'' if ``path`` is a key of the case-file schema, else the reason."""
     import typing
 
-    from cases.config import CaseFile
+    from railwear.cases.config import CaseFile
 
     model: Any = CaseFile
     keys = path.split(".")
@@ -609,8 +609,8 @@ def _check_design(sweep: Sweep) -> None:
 
 def design_points(sweep: Sweep) -> list[tuple]:
     """The design's rows of parameter values (parameter order), as plain Python values."""
-    from surrogate import design as sd
-    from surrogate.errors import SurrogateError
+    from railwear.surrogate import design as sd
+    from railwear.surrogate.errors import SurrogateError
 
     d, params = sweep.design, sweep.parameters
     try:
@@ -656,7 +656,7 @@ def expand(sweep: Sweep) -> list[RunSpec]:
 # =============================================================================================
 def build_run_case(base_case, overrides: dict, name: str):
     """The run's :class:`~cases.config.Case`: base case + overrides, renamed ``name``."""
-    from cases.config import load_case
+    from railwear.cases.config import load_case
 
     case = load_case(base_case)
     if overrides:
@@ -685,7 +685,7 @@ def checks_path(out_dir, name: str) -> Path:
 def run_checks_of(case, checks: dict, out_dir, name: str) -> tuple[dict, str]:
     """Run the sweep's ``[checks]`` on a run's case and write ``<run>_checks.json``
     (atomically); returns (output values by column, failure reason or "")."""
-    from cases.checks import run_stability
+    from railwear.cases.checks import run_stability
 
     settings = ChecksSection(**checks)
     check_case = case.with_overrides({"vehicle.load": settings.load})
@@ -721,7 +721,7 @@ def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, output
     Deterministic failures (invalid overrides, model failures) return status "failed"; other
     exceptions propagate so that the caller (Dask ``retries`` or the serial loop) tries again.
     """
-    from cases.run import run_case
+    from railwear.cases.run import run_case
 
     t0 = time.perf_counter()
     if numba_threads:
@@ -770,7 +770,7 @@ def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
     unreadable, or stale: the stored case differs from this run's case)."""
     import h5py
 
-    from cases.results import read_summary
+    from railwear.cases.results import read_summary
 
     path = sweep.folder_abs() / f"{spec.name}.h5"
     if not path.is_file():

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from contact.errors import ContactError
+from railwear.contact.errors import ContactError
 
 
 def _prepare(y, dr):

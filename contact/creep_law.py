@@ -54,10 +54,10 @@ import threading
 import numpy as np
 from numba import njit
 
-from contact._kernel import kernel
-from contact.errors import ContactError
-from contact.kalker import _TABLE, _kalker_c123, kalker_coefficients
-from contact.tangential import solve_patches
+from railwear.contact._kernel import kernel
+from railwear.contact.errors import ContactError
+from railwear.contact.kalker import _TABLE, _kalker_c123, kalker_coefficients
+from railwear.contact.tangential import solve_patches
 
 __all__ = ["creep_forces", "creep_table", "creep_forces_nb", "creep_forces_batch_nb",
            "TABLE_GRID"]

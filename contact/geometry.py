@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from contact.errors import ContactError
-from contact.profiles import MM, RailProfile, WheelProfile
+from railwear.contact.errors import ContactError
+from railwear.contact.profiles import MM, RailProfile, WheelProfile
 
 MAX_CONTACTS = 3
 LEFT, RIGHT = 0, 1

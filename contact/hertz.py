@@ -32,7 +32,7 @@ from numba import njit
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from contact.errors import ContactError
+from railwear.contact.errors import ContactError
 
 __all__ = ["HertzResult", "hertz_patch", "hertz_patch_nb", "hertz_patch_array", "ellipke_nb"]
 

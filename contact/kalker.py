@@ -26,8 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
-from contact._kernel import kernel
-from contact.errors import ContactError
+from railwear.contact._kernel import kernel
+from railwear.contact.errors import ContactError
 
 __all__ = ["kalker_coefficients", "kalker_coefficients_nb"]
 

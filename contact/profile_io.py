@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from contact.errors import ProfileError
-from contact.profiles import MM, RailProfile, WheelProfile
+from railwear.contact.errors import ProfileError
+from railwear.contact.profiles import MM, RailProfile, WheelProfile
 
 _SPLINE_DEFAULTS = {"shift.y": 0.0, "shift.z": 0.0, "rotate": 0.0, "bound.y.min": 1.0,
                     "bound.y.max": 0.0, "bound.z.min": 1.0, "bound.z.max": 0.0, "mirror.y": 0.0,

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from contact.errors import ProfileError
+from railwear.contact.errors import ProfileError
 
 MM = 1e-3  #: metres per millimetre
 

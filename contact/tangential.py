@@ -71,8 +71,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from contact.errors import ContactError
-from contact.kalker import _TABLE, _kalker_c123
+from railwear.contact.errors import ContactError
+from railwear.contact.kalker import _TABLE, _kalker_c123
 
 __all__ = [
     "METHOD_FASTSIM", "METHOD_FASTRIP", "BOUND_ELLIPTIC", "BOUND_PARABOLIC",

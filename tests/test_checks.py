@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from wagon_model import checks as ck
+from railwear.wagon_model import checks as ck
 
 MM = 1e-3
 
@@ -60,7 +60,7 @@ def test_shim_formulas_standard_and_paper():
 
 
 def test_track_shift_limit_paper_value():
-    from wagon_model.parameters import SgnssWagon
+    from railwear.wagon_model.parameters import SgnssWagon
 
     # ½·0.85·(10 + 2·24.6/3) = 11.22 kN; the paper prints 11.23 kN (rounding of Q0)
     assert ck.track_shift_limit(24.6e3) / 1e3 == pytest.approx(11.23, abs=0.01)
@@ -112,8 +112,8 @@ def test_deceleration_detection_flags():
 
 # ---- a short twist run of the full wagon -----------------------------------------------------
 def test_short_twist_run(tmp_path):
-    from cases.checks import run_twist
-    from cases.config import load_case
+    from railwear.cases.checks import run_twist
+    from railwear.cases.config import load_case
     from pathlib import Path
 
     case = load_case(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")

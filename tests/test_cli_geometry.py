@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from cases.cli import main
-from contact.profile_io import write_simpack
-from contact.profiles import s1002
+from railwear.cases.cli import main
+from railwear.contact.profile_io import write_simpack
+from railwear.contact.profiles import s1002
 
 
 def test_geometry_command_json_and_figure(tmp_path, capsys):

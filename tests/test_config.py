@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from cases.config import CaseFile, ConfigError, load_case, parse_case
+from railwear.cases.config import CaseFile, ConfigError, load_case, parse_case
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES_DIR = ROOT / "cases" / "cases"
@@ -471,14 +471,14 @@ def test_vehicle_overrides_pass_through(folder):
     c = parse(data, folder)
     assert c.vehicle.primary_overrides == {"lenoir_mu": 0.3, "k_lat_outer": 250e3}
     assert c.vehicle.wagon_overrides == {"secondary_damping": 12e3, "n_spring_sets": 16}
-    from wagon_model.parameters import PrimarySuspension
+    from railwear.wagon_model.parameters import PrimarySuspension
     p = PrimarySuspension(k_outer=c.vehicle.k_outer, k_inner=c.vehicle.k_inner,
                           **c.vehicle.primary_overrides)
     assert p.lenoir_mu == 0.3
 
 
 def test_secondary_overrides_reach_the_wagon(folder):
-    from cases.run import wagon
+    from railwear.cases.run import wagon
 
     data = with_key(BASE, "vehicle.side_bearer", {"preload": 9e3, "stick_stiffness": 2e6})
     data = with_key(data, "vehicle.centre_pivot", {"mu": 0.25})
@@ -579,8 +579,8 @@ def test_case_pickles(folder):
 def test_contact_method_maps_to_wear_settings():
     """[contact] method -> the wear post-processing's (method, bound); 'fastsim-parabolic' is
     FASTSIM with the parabolic bound (issue 14), accepted by WearSettings."""
-    from cases.run import wear_method
-    from wear.accumulate import WearSettings
+    from railwear.cases.run import wear_method
+    from railwear.wear.accumulate import WearSettings
     assert wear_method("fastrip") == ("fastrip", "elliptic")
     assert wear_method("fastsim") == ("fastsim", "elliptic")
     assert wear_method("fastsim-parabolic") == ("fastsim", "parabolic")

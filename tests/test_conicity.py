@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from conftest import require_reference
-from contact.conicity import equivalent_conicity, tolerance_band
-from contact.errors import ContactError
-from contact.geometry import WheelsetTrack
-from contact.profiles import MM, rail_60e1, s1002
+from railwear.contact.conicity import equivalent_conicity, tolerance_band
+from railwear.contact.errors import ContactError
+from railwear.contact.geometry import WheelsetTrack
+from railwear.contact.profiles import MM, rail_60e1, s1002
 
 
 @pytest.mark.parametrize("tan_gamma", [0.05, 0.2, 0.4])

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from conftest import require_reference
-from contact.kalker import kalker_coefficients
-from contact.tangential import solve_patches
+from railwear.contact.kalker import kalker_coefficients
+from railwear.contact.tangential import solve_patches
 
 
 def _sweep():

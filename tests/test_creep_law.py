@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from numba import njit
 
-from contact.creep_law import creep_forces, creep_forces_nb, creep_table
-from contact.errors import ContactError
-from contact.kalker import kalker_coefficients
-from contact.tangential import solve_patches
+from railwear.contact.creep_law import creep_forces, creep_forces_nb, creep_table
+from railwear.contact.errors import ContactError
+from railwear.contact.kalker import kalker_coefficients
+from railwear.contact.tangential import solve_patches
 
 G, NU, MU, N = 82e9, 0.28, 0.3, 8e4
 

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from contact.creep_law import creep_forces
-from contact.kalker import kalker_coefficients
-from contact.tangential import solve_patch, solve_patches
+from railwear.contact.creep_law import creep_forces
+from railwear.contact.kalker import kalker_coefficients
+from railwear.contact.tangential import solve_patch, solve_patches
 
 G, NU, MU, N = 82e9, 0.28, 0.3, 1e4
 C = 3.249e-3   # m, sqrt(ab) of the example (a = b = 3.249 mm at 10 kN)

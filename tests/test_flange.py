@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from contact.profiles import s1002, s1002_scaled
-from wear.depth import ProfileGrid
-from wear.errors import WearError
-from wear.flange import FlangeLimits, check_limits, flange_measures
-from wear.update import worn_profile
+from railwear.contact.profiles import s1002, s1002_scaled
+from railwear.wear.depth import ProfileGrid
+from railwear.wear.errors import WearError
+from railwear.wear.flange import FlangeLimits, check_limits, flange_measures
+from railwear.wear.update import worn_profile
 
 TOL = 0.02e-3
 

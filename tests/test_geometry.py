@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from conftest import require_reference
-from contact.errors import ContactError
-from contact.geometry import LEFT, RIGHT, WheelsetTrack, gauge_widening
-from contact.profile_io import read_simpack
-from contact.profiles import MM, rail_60e1, s1002, s1002_scaled
+from railwear.contact.errors import ContactError
+from railwear.contact.geometry import LEFT, RIGHT, WheelsetTrack, gauge_widening
+from railwear.contact.profile_io import read_simpack
+from railwear.contact.profiles import MM, rail_60e1, s1002, s1002_scaled
 
 
 @pytest.fixture(scope="module")

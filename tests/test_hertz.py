@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from contact.errors import ContactError
-from contact.hertz import hertz_patch, hertz_patch_array, hertz_patch_nb
+from railwear.contact.errors import ContactError
+from railwear.contact.hertz import hertz_patch, hertz_patch_array, hertz_patch_nb
 
 E, NU = 210e9, 0.28
 

@@ -7,8 +7,8 @@ from numba import njit
 from scipy.integrate import quad
 from scipy.signal import welch
 
-from wagon_model.errors import TrackError
-from wagon_model.irregularities import (
+from railwear.wagon_model.errors import TrackError
+from railwear.wagon_model.irregularities import (
     COMPONENTS, HALF_BASE, SANITY_SIGMA, TrackIrregularities, band_sigma, erri_psd,
     erri_psd_cycles, harmonic_sum_nb, sigma_check, synthesize,
 )

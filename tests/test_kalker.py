@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from contact.errors import ContactError
-from contact.kalker import kalker_coefficients, kalker_coefficients_nb
+from railwear.contact.errors import ContactError
+from railwear.contact.kalker import kalker_coefficients, kalker_coefficients_nb
 
 AOB = [0.2, 0.5, 1.0, 2.0, 5.0]
 D_TABLE = {  # brief 3.2, nu = 0.28 [D], from CONTACT linrol

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cases.line import Line, LineError, line_statistics, load_line, plot_line
-from wagon_model.track import Track
+from railwear.cases.line import Line, LineError, line_statistics, load_line, plot_line
+from railwear.wagon_model.track import Track
 
 LINES = Path(__file__).resolve().parents[1] / "cases" / "lines"
 SHIPPED = sorted(LINES.glob("*.csv"))

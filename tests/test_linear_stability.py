@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wagon_model import linear_stability as ls
+from railwear.wagon_model import linear_stability as ls
 
 G = 9.81
 
@@ -89,17 +89,17 @@ def test_spin_correction_gives_free_precession_rate():
 @pytest.fixture(scope="module")
 def table_140():
     """S1002 on 60E1 1:40, the checks' table range (±24 mm)."""
-    from contact.profiles import rail_60e1, s1002
-    from wagon_model.wheel_rail import dynamics_table
+    from railwear.contact.profiles import rail_60e1, s1002
+    from railwear.wagon_model.wheel_rail import dynamics_table
 
     return dynamics_table(s1002(), rail_60e1("1/40"), y_max=24e-3)
 
 
 @pytest.fixture(scope="module")
 def wagon_lin(table_140):
-    from wagon_model.model import WagonModel
-    from wagon_model.parameters import SgnssWagon
-    from wagon_model.track import Track, straight
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.parameters import SgnssWagon
+    from railwear.wagon_model.track import Track, straight
 
     table = table_140
     wagon = ls.friction_free(SgnssWagon("tare"))
@@ -114,7 +114,7 @@ def _effective_conicity(lin, dy=1e-6):
     """The conicity the contact kernel sees at the centred wheelset: the N-weighted longitudinal
     creepage of the two wheels of wheelset 1 for a lateral shift ±dy at fixed spin,
     λ = r0·|dξ_L/dy − dξ_R/dy| / 2 (ξ = (V − ω r)/V, so dξ/dy = −(dr/dy)/r0)."""
-    from wagon_model.wheel_rail import R_N, R_VALID, R_XI
+    from railwear.wagon_model.wheel_rail import R_N, R_VALID, R_XI
 
     m = lin.model
     idx = np.concatenate(lin.ws_nodes)
@@ -185,11 +185,11 @@ def test_smooth_centred_contact_is_stable_at_low_speed_and_hunts_at_high_speed()
     800 km/h (measured 497 km/h; 477 km/h when the Lenoir link carried half the spring-set force
     instead of the outer spring's force, half the tare pendulum stiffness), and the unstable mode's wavelength lies between the
     free-wheelset and the rigid-bogie Klingel wavelengths for the kernel's conicity (±15 %)."""
-    from contact.profiles import rail_60e1, s1002
-    from wagon_model.model import WagonModel
-    from wagon_model.parameters import SgnssWagon
-    from wagon_model.track import Track, straight
-    from wagon_model.wheel_rail import dynamics_table
+    from railwear.contact.profiles import rail_60e1, s1002
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.parameters import SgnssWagon
+    from railwear.wagon_model.track import Track, straight
+    from railwear.wagon_model.wheel_rail import dynamics_table
 
     table = dynamics_table(s1002(), rail_60e1("1/30"), y_max=24e-3)
     wagon = ls.friction_free(SgnssWagon("tare"))
@@ -212,7 +212,7 @@ def test_smooth_centred_contact_is_stable_at_low_speed_and_hunts_at_high_speed()
 def test_cli_linear_option_errors(capsys):
     """Bad linear-test options give exit status 2 and one line naming the option (checked
     before the case is loaded or any model is built)."""
-    from cases.cli import main
+    from railwear.cases.cli import main
 
     case = str(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")
     for args, opt in ((["--test", "linear", "--v-min-kmh", "-5"], "--v-min-kmh"),
@@ -233,9 +233,9 @@ def test_run_linear_table_json_and_hdf5(table_140, tmp_path):
     damping ratio per speed in the JSON values and the HDF5 file."""
     import h5py
 
-    from cases.checks import run_linear, verdict_lines, write_hdf5
-    from cases.config import load_case
-    from wagon_model.parameters import SgnssWagon
+    from railwear.cases.checks import run_linear, verdict_lines, write_hdf5
+    from railwear.cases.config import load_case
+    from railwear.wagon_model.parameters import SgnssWagon
 
     case = load_case(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")
     r = run_linear(case, 5.0, 10.0, 5.0, setup=(SgnssWagon("tare"), [table_140] * 4))

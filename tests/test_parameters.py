@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from wagon_model import errors
-from wagon_model.errors import DerailmentError, ParameterError, SimulationError, TrackError, WagonModelError
-from wagon_model.parameters import (
+from railwear.wagon_model import errors
+from railwear.wagon_model.errors import DerailmentError, ParameterError, SimulationError, TrackError, WagonModelError
+from railwear.wagon_model.parameters import (
     P_D_ENGAGE, P_D_STOP, P_K_INNER, P_K_LAT_BUMP, P_K_OUTER, P_LAT_CLEAR, PRIMARY_ARRAY_SIZE, CentrePivot, DiscreteTrack,
     LoadState, PrimarySuspension, RigidBody, SgnssWagon, SideBearer,
 )

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from contact.errors import ProfileError
-from contact.profile_io import load_profile, read_csv, read_simpack, write_csv, write_simpack
-from contact.profiles import MM, rail_60e1, s1002
+from railwear.contact.errors import ProfileError
+from railwear.contact.profile_io import load_profile, read_csv, read_simpack, write_csv, write_simpack
+from railwear.contact.profiles import MM, rail_60e1, s1002
 
 HEADER = """header.begin
   version = 1

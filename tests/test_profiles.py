@@ -6,9 +6,9 @@ import pytest
 from scipy.optimize import brentq
 
 from conftest import require_reference
-from contact.errors import ProfileError
-from contact.profile_io import read_simpack
-from contact.profiles import (MM, parse_inclination, parse_wheel_name, rail_60e1, rail_by_name,
+from railwear.contact.errors import ProfileError
+from railwear.contact.profile_io import read_simpack
+from railwear.contact.profiles import (MM, parse_inclination, parse_wheel_name, rail_60e1, rail_by_name,
                               s1002, s1002_radius_offset_mm, s1002_scaled, wheel_by_name)
 
 
@@ -28,7 +28,7 @@ def test_s1002_flange_height_and_thickness():
 
 def test_s1002_sections_nearly_continuous():
     # the published coefficients are C0-continuous to <= 1.2e-4 mm (brief §1.1)
-    from contact.profiles import S1002_BREAKS_MM
+    from railwear.contact.profiles import S1002_BREAKS_MM
     for b in S1002_BREAKS_MM[1:-1]:
         lo, hi = s1002_radius_offset_mm([b - 1e-9, b + 1e-9])
         assert abs(lo - hi) < 1.3e-4

@@ -6,9 +6,9 @@ import h5py
 import numpy as np
 import pytest
 
-from cases.cli import main
-from cases.config import load_case, parse_case
-from cases.run import run_case
+from railwear.cases.cli import main
+from railwear.cases.config import load_case, parse_case
+from railwear.cases.run import run_case
 
 ROOT = Path(__file__).resolve().parents[1]
 LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
@@ -101,8 +101,7 @@ def test_failure_mid_run_writes_failed_result(tmp_path):
 
 
 def test_interrupted_write_leaves_no_result_file(tmp_path, monkeypatch):
-    import cases.results as results
-
+    import railwear.cases.results as results
     case = _case(tmp_path, km=0.2)
     real = results._thinned
 

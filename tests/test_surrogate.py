@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import require_reference
 
-from surrogate import (KrigingSurrogate, SurrogateError, blup, centered_l2_discrepancy,
+from railwear.surrogate import (KrigingSurrogate, SurrogateError, blup, centered_l2_discrepancy,
                        check_bounds, conditional_argmin, constrained_minimum,
                        expected_improvement, explicit_points,
                        full_grid, gls_fit, grid_minimum, kriging_mse, latin_hypercube,

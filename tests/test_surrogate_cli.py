@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import PROJECT_ROOT, require_reference
 
-from cases.cli import main
+from railwear.cases.cli import main
 
 KEYS = {"theta", "loo_rmse", "predictions", "optimum", "infill"}
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from numba import njit
 
-from wagon_model.errors import ParameterError
-from wagon_model.parameters import CentrePivot, PrimarySuspension, SgnssWagon, SideBearer
-from wagon_model.suspension import (
+from railwear.wagon_model.errors import ParameterError
+from railwear.wagon_model.parameters import CentrePivot, PrimarySuspension, SgnssWagon, SideBearer
+from railwear.wagon_model.suspension import (
     centre_pivot_moment, elastoplastic_response, lateral_force, lateral_stiffness, lateral_stop_force,
     lenoir_friction_force, lenoir_link_load, longitudinal_force, longitudinal_stiffness, outer_spring_force,
     primary_spring_set_force, primary_spring_set_force_nb, side_bearer_force, spring_set_vertical_force,

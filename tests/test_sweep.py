@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from cases.sweep import SweepError, checks_path, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
+from railwear.cases.sweep import SweepError, checks_path, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
@@ -68,7 +68,7 @@ def test_demo_sweep_and_overrides():
     runs = expand(sw)
     assert len(runs) == 6
     assert runs[0].overrides["line.stretch_km"] == [0.0, 0.3]
-    from cases.sweep import build_run_case
+    from railwear.cases.sweep import build_run_case
 
     case = build_run_case(sw.base_case, runs[5].overrides, runs[5].name)
     assert case.name == "demo_3x2_006" and case.wheel.a == pytest.approx(1.03)
@@ -206,7 +206,7 @@ def test_serial_sweep_table(serial_run):
     assert h5["total_wear_area_mm2"] == [r["total_wear_area_mm2"] for r in rows]
     header = csv_path.read_text().splitlines()[0].split(",")
     assert header[:4] == ["run_id", "case", "k_outer_kN_per_m", "status"]
-    from surrogate.table import read_table
+    from railwear.surrogate.table import read_table
 
     t = read_table(sur_path)  # the numeric table feeds `railwear surrogate`
     assert t.columns == ("k_outer_kN_per_m", "total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km")
@@ -255,7 +255,7 @@ def test_sweep_with_stability_check_column_and_resume(tmp_path):
     doc = json.loads(checks_path(sw.folder_abs(), "sw_001").read_text())
     assert doc["stability"]["load"] == "tare" and doc["stability"]["v_start_kmh"] == 60.0
     assert doc["stability"]["critical_speed_kmh"] == crit[0]
-    from surrogate.table import read_table
+    from railwear.surrogate.table import read_table
 
     t = read_table(res.tables[2])
     assert t.columns[-1] == "critical_speed_kmh" and list(t.data[:, -1]) == crit
@@ -291,8 +291,7 @@ kind = "list"
 
 
 def test_crash_is_retried_then_recorded(tmp_path, monkeypatch):
-    import cases.sweep as mod
-
+    import railwear.cases.sweep as mod
     calls = []
 
     def boom(*args, **kw):

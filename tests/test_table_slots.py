@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from contact.geometry import MAX_CONTACTS
-from contact.profiles import MM, rail_60e1, s1002_scaled
-from wagon_model.wheel_rail import (F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS, _table_lookup,
+from railwear.contact.geometry import MAX_CONTACTS
+from railwear.contact.profiles import MM, rail_60e1, s1002_scaled
+from railwear.wagon_model.wheel_rail import (F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS, _table_lookup,
                                     _track_slots, dynamics_table, pack_table)
 
 #: largest difference [deg] between a looked-up contact angle and the wheel profile's own slope

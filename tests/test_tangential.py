@@ -8,9 +8,9 @@ from hypothesis import given, settings, strategies as st
 from numba import njit
 
 from conftest import require_reference
-from contact.errors import ContactError
-from contact.kalker import kalker_coefficients
-from contact.tangential import (BOUND_ELLIPTIC, METHOD_FASTRIP, patch_cells_nb, solve_patch,
+from railwear.contact.errors import ContactError
+from railwear.contact.kalker import kalker_coefficients
+from railwear.contact.tangential import (BOUND_ELLIPTIC, METHOD_FASTRIP, patch_cells_nb, solve_patch,
                                 solve_patches)
 
 G, NU, MU, N = 82e9, 0.28, 0.3, 8e4

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from wagon_model.errors import TrackError
-from wagon_model.track import (
+from railwear.wagon_model.errors import TrackError
+from railwear.wagon_model.track import (
     Track, arc, clothoid, equilibrium_superelevation, gauge_widening, ramp_twist, straight,
 )
 

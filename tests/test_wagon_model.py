@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from contact.conicity import equivalent_conicity
-from contact.profiles import rail_60e1, s1002
-from wagon_model.errors import DerailmentError
-from wagon_model.model import WagonModel
-from wagon_model.parameters import CentrePivot, SideBearer, PrimarySuspension, SgnssWagon
-from wagon_model.track import Track, arc, clothoid, straight
-from wagon_model.wheel_rail import R_N, R_WHEEL_Y, dynamics_table
+from railwear.contact.conicity import equivalent_conicity
+from railwear.contact.profiles import rail_60e1, s1002
+from railwear.wagon_model.errors import DerailmentError
+from railwear.wagon_model.model import WagonModel
+from railwear.wagon_model.parameters import CentrePivot, SideBearer, PrimarySuspension, SgnssWagon
+from railwear.wagon_model.track import Track, arc, clothoid, straight
+from railwear.wagon_model.wheel_rail import R_N, R_WHEEL_Y, dynamics_table
 
 MM = 1e-3
 
@@ -145,7 +145,7 @@ def test_derailment_detected_and_results_kept():
 
 
 def test_contact_samples_hand_over(table, straight_track):
-    from wear.samples import ContactSamples
+    from railwear.wear.samples import ContactSamples
 
     m = WagonModel(SgnssWagon("tare"), table, straight_track, 8.0)
     samples = ContactSamples.from_mapping(m.run(0.5, sample_every=2).contact_samples())
@@ -157,7 +157,7 @@ def test_contact_samples_hand_over(table, straight_track):
 def test_restart_from_saved_state_continues_the_run(table, tmp_path):
     """A run paused at 3 s, saved, and restarted in a NEW model continues the uninterrupted run:
     wheelset positions within 1 µm and wheel loads within 0.01 % at 6 s (R = 300 m curve)."""
-    from wagon_model.model import load_state, save_state
+    from railwear.wagon_model.model import load_state, save_state
 
     R, V = 300.0, 40 / 3.6
     u = 1.5 * V**2 / (9.81 * R)
@@ -179,8 +179,8 @@ def test_restart_from_saved_state_continues_the_run(table, tmp_path):
 
 
 def test_saved_state_errors(table, straight_track, tmp_path):
-    from wagon_model.errors import SimulationError
-    from wagon_model.model import load_state
+    from railwear.wagon_model.errors import SimulationError
+    from railwear.wagon_model.model import load_state
 
     bad = tmp_path / "bad.npz"
     np.savez(bad, time=np.array(0.0))
@@ -199,7 +199,7 @@ def test_saved_state_errors(table, straight_track, tmp_path):
 def test_wheel_clearance_and_lift_limit(table, straight_track):
     """Loaded wheels: clearance = minus the vertical Hertz approach (~0.1 mm at 100 kN), lift 0;
     a lift limit below that stops the run at once with a DerailmentError naming the wheel."""
-    from wagon_model.wheel_rail import R_CLEAR
+    from railwear.wagon_model.wheel_rail import R_CLEAR
 
     wagon = SgnssWagon("laden")
     m = WagonModel(wagon, table, straight_track, 10.0)
@@ -215,7 +215,7 @@ def test_wheel_clearance_and_lift_limit(table, straight_track):
 def test_remove_spin_keeps_the_axle_and_the_angular_velocity():
     """Turning a wheelset back by its spin angle changes neither its axle direction nor its global
     angular velocity, and leaves no spin (R[2, 0] = 0 for R = Rz·Rx); rotation vectors round-trip."""
-    from wagon_model.wheel_rail import remove_spin, rotation_matrix, rotation_vector
+    from railwear.wagon_model.wheel_rail import remove_spin, rotation_matrix, rotation_vector
 
     rng = np.random.default_rng(3)
     for _ in range(20):
@@ -241,8 +241,8 @@ def test_allocation_free_kernels_match_their_references():
     for the speed profile (clamped ends, to 1e-12)."""
     from scipy.spatial.transform import Rotation
 
-    from wagon_model.suspension_element import _interp
-    from wagon_model.wheel_rail import local_rotation_into, rotation_into
+    from railwear.wagon_model.suspension_element import _interp
+    from railwear.wagon_model.wheel_rail import local_rotation_into, rotation_into
 
     rng = np.random.default_rng(5)
     R, out = np.empty((3, 3)), np.empty((3, 3))
@@ -265,7 +265,7 @@ def test_kernel_decorator_refuses_allocation():
     numba refuses to compile one that does (the first rule of contact._kernel)."""
     from numba.core.errors import NumbaError
 
-    from contact._kernel import kernel
+    from railwear.contact._kernel import kernel
 
     def allocating(n):
         return np.zeros(n).sum()
@@ -280,11 +280,11 @@ import importlib, pkgutil, sys
 import numpy as np
 from numba.core import types
 from numba.core.registry import CPUDispatcher
-from contact.profiles import rail_60e1, s1002
-from wagon_model.model import WagonModel
-from wagon_model.parameters import SgnssWagon
-from wagon_model.track import Track, straight
-from wagon_model.wheel_rail import dynamics_table
+from railwear.contact.profiles import rail_60e1, s1002
+from railwear.wagon_model.model import WagonModel
+from railwear.wagon_model.parameters import SgnssWagon
+from railwear.wagon_model.track import Track, straight
+from railwear.wagon_model.wheel_rail import dynamics_table
 
 m = WagonModel(SgnssWagon("laden"), dynamics_table(s1002(), rail_60e1("1/40")),
                Track([straight(100.0)]).sample(0.25), 10.0)
@@ -292,7 +292,7 @@ q = list(np.zeros(len(m.susp_f)))
 m._susp_uf(None, 0.0, 0, q, q)
 m._susp_ufj(None, 0.0, 0, q, q, -1.0, -0.01)
 n_kernels = n_compiled = 0
-for pkg in ("contact", "wear", "wagon_model"):
+for pkg in ("railwear.contact", "railwear.wear", "railwear.wagon_model"):
     for info in pkgutil.iter_modules(importlib.import_module(pkg).__path__):
         mod = importlib.import_module(pkg + "." + info.name)
         for name, d in vars(mod).items():
@@ -324,12 +324,10 @@ def test_kernels_return_no_arrays_and_call_only_kernels(tmp_path):
     import os
     import subprocess
     import sys
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "PYTHONPATH": str(root)}
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     out = subprocess.run([sys.executable, "-c", _KERNEL_RULES], capture_output=True, text=True, env=env,
-                         cwd=root, timeout=600)
+                         cwd=tmp_path, timeout=600)
     assert out.returncode == 0, out.stderr.strip().splitlines()[-3:]
     words = out.stdout.split()
     n_kernels, n_compiled = int(words[words.index("kernels") + 1]), int(words[words.index("compiled") + 1])
@@ -341,7 +339,7 @@ def test_discrete_track_static_and_curving(table, straight_track):
     = (2 Q0 + m_s g)/k_t within 0.5 % with wheel loads W/8 within 1 %; in the R = 300 m curve the
     sleeper's lateral displacement is the wheelset's lateral rail force over k_lateral (reaction)
     and the angles of attack stay within 5 % of the rigid track's."""
-    from wagon_model.parameters import DiscreteTrack
+    from railwear.wagon_model.parameters import DiscreteTrack
 
     dt = DiscreteTrack()
     wagon = SgnssWagon("laden", track=dt)
@@ -371,8 +369,8 @@ def test_rail_inclination_varying_along_the_line():
     (rail contact position within 0.05 mm, wheel load within 0.5 %), and the wheel loads stay
     within 10 % of static through the ramp (measured: 8.6 %, a short vertical transient where
     the wheelset enters and leaves the ramp at 15 m/s)."""
-    from wagon_model.simulate import plateau_values, simulate_stretch
-    from wagon_model.wheel_rail import R_RAIL_Y
+    from railwear.wagon_model.simulate import plateau_values, simulate_stretch
+    from railwear.wagon_model.wheel_rail import R_RAIL_Y
 
     wagon = SgnssWagon("laden")
     varying = Track([straight(300.0)], inclination=([0.0, 150.0, 160.0, 300.0],
@@ -394,8 +392,8 @@ def test_rail_inclination_varying_along_the_line():
 
 
 def test_inclination_outside_the_tables_is_an_error(table):
-    from contact.errors import ContactError
-    from wagon_model.wheel_rail import pack_track
+    from railwear.contact.errors import ContactError
+    from railwear.wagon_model.wheel_rail import pack_track
 
     tr = Track([straight(100.0)], inclination=1 / 10).sample(0.5)
     with pytest.raises(ContactError, match="outside the contact tables"):

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from contact.profiles import s1002
-from contact.tangential import solve_patch
-from wear.accumulate import WearSettings, accumulate_wear
-from wear.depth import NOMINAL_RADIUS, RHO_STEEL, WearModel, patch_profile_depth
-from wear.errors import WearError
-from wear.samples import ContactSamples, synthetic_samples, wheel_sides
+from railwear.contact.profiles import s1002
+from railwear.contact.tangential import solve_patch
+from railwear.wear.accumulate import WearSettings, accumulate_wear
+from railwear.wear.depth import NOMINAL_RADIUS, RHO_STEEL, WearModel, patch_profile_depth
+from railwear.wear.errors import WearError
+from railwear.wear.samples import ContactSamples, synthetic_samples, wheel_sides
 
 
 @pytest.fixture(scope="module")
@@ -121,8 +121,8 @@ def test_sample_validation_names_the_field():
 
 
 def test_report_table_and_figures(result, prof, tmp_path):
-    from wear.report import format_area_table, plot_profiles, plot_wear_depth, wear_area_table
-    from wear.update import update_profiles
+    from railwear.wear.report import format_area_table, plot_profiles, plot_wear_depth, wear_area_table
+    from railwear.wear.update import update_profiles
 
     rows = wear_area_table(result.area)
     assert [r[0] for r in rows] == list(result.wheel_names) + ["total"]
@@ -166,8 +166,8 @@ def test_samples_hdf5_roundtrip_and_lateral_axis(tmp_path, prof, samples, result
 def test_one_wear_loop_step_thins_the_flange(result, prof):
     # synthetic samples carry flange contacts at y = -38 ... -36 mm: after one Δd step the
     # flange of every wheel is thinner, the mileage is the scaled simulated distance
-    from wear.flange import flange_measures
-    from wear.update import update_profiles
+    from railwear.wear.flange import flange_measures
+    from railwear.wear.update import update_profiles
 
     up = update_profiles([prof] * 8, result.depth, result.grids, distance=result.distance)
     assert up.depth.max() == pytest.approx(1e-5)

@@ -4,13 +4,13 @@ import math
 import numpy as np
 import pytest
 
-from contact.profiles import s1002
-from contact.tangential import solve_patch
-from wear.depth import (ProfileGrid, WearModel, cell_mass_rate, cell_wear_depth,
+from railwear.contact.profiles import s1002
+from railwear.contact.tangential import solve_patch
+from railwear.wear.depth import (ProfileGrid, WearModel, cell_mass_rate, cell_wear_depth,
                         circumferential_depth, map_strips_to_profile, patch_profile_depth,
                         strip_wear_depth, wear_area)
-from wear.errors import WearError
-from wear.laws import UsfdParams
+from railwear.wear.errors import WearError
+from railwear.wear.laws import UsfdParams
 
 MU = 0.3
 G, NU = 82e9, 0.28

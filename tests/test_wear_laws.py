@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from wear.errors import WearError
-from wear.laws import (ArchardParams, UsfdParams, archard_coefficient, archard_k_nb, archard_wear,
+from railwear.wear.errors import WearError
+from railwear.wear.laws import (ArchardParams, UsfdParams, archard_coefficient, archard_k_nb, archard_wear,
                        usfd_rate_nb, usfd_wear_rate, wear_index_N_per_mm2)
 
 

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from contact.profiles import s1002
-from wear.accumulate import WearSettings
-from wear.errors import WearError
-from wear.loop import LoopSettings, wear_loop
-from wear.samples import synthetic_samples
+from railwear.contact.profiles import s1002
+from railwear.wear.accumulate import WearSettings
+from railwear.wear.errors import WearError
+from railwear.wear.loop import LoopSettings, wear_loop
+from railwear.wear.samples import synthetic_samples
 
 
 def _simulate_factory(n=400, calls=None):

@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from contact.profiles import s1002
-from wear.depth import ProfileGrid, wear_area
-from wear.errors import WearError
-from wear.update import (scale_to_step, smooth_depth, smoothing_window, update_profiles,
+from railwear.contact.profiles import s1002
+from railwear.wear.depth import ProfileGrid, wear_area
+from railwear.wear.errors import WearError
+from railwear.wear.update import (scale_to_step, smooth_depth, smoothing_window, update_profiles,
                          worn_profile)
 
 

@@ -5,7 +5,7 @@ Sub-modules: :mod:`~wagon_model.errors`, :mod:`~wagon_model.parameters`,
 :mod:`~wagon_model.suspension` (numba force laws ``*_nb`` + validated wrappers),
 :mod:`~wagon_model.track`, :mod:`~wagon_model.irregularities`.
 """
-from contact import _numba_cache
+from railwear.contact import _numba_cache
 
 _numba_cache.configure()   # before any kernel module imports numba
 from .errors import DerailmentError, ParameterError, SimulationError, TrackError, WagonModelError

@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from wagon_model.track import Track, arc, clothoid, straight
+from railwear.wagon_model.track import Track, arc, clothoid, straight
 
 MM = 1e-3
 
@@ -194,7 +194,7 @@ def apply_shims(model, pattern: np.ndarray) -> None:
     Relies on the row order of ``model.conn`` built by WagonModel: for wheelset i, side j
     (0 left, 1 right), spring sets ±x: row ``4 i + 2 j + (0, 1)``.
     """
-    from wagon_model.suspension_element import C_D0, C_KIND, KIND_PRIMARY
+    from railwear.wagon_model.suspension_element import C_D0, C_KIND, KIND_PRIMARY
 
     pattern = np.asarray(pattern, float)
     if pattern.shape != (4, 2):
@@ -215,7 +215,7 @@ def wheel_lift(model) -> np.ndarray:
     frame, relative to the rails), clamped at 0 — a loaded wheel has a small negative clearance,
     the Hertz approach. A wheel riding on its flange is in contact (lift 0); a wheelset that climbs
     beyond the table raises DerailmentError in the run."""
-    from wagon_model.wheel_rail import R_CLEAR
+    from railwear.wagon_model.wheel_rail import R_CLEAR
 
     return np.maximum(np.asarray(model.contact.record)[:, :, 0, R_CLEAR], 0.0)
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets,
+from railwear.wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets,
                                     all_wheelsets_jacobian, pack_track, parameters)
 
 

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from wagon_model.errors import SimulationError
+from railwear.wagon_model.errors import SimulationError
 
 #: default share of wheelset lateral + yaw kinetic energy that makes a mode "hunting-type" [-]
 HUNTING_SHARE = 0.3
@@ -347,8 +347,8 @@ def linear_stability(wagon, tables, speeds, *, friction: bool = True, gauge: flo
     ``gauge``, ``mu`` and ``step`` are then not applied)."""
     import time
 
-    from wagon_model.model import WagonModel
-    from wagon_model.track import Track, straight
+    from railwear.wagon_model.model import WagonModel
+    from railwear.wagon_model.track import Track, straight
 
     t0 = time.perf_counter()
     speeds = np.asarray(speeds, float)

@@ -36,14 +36,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from contact.geometry import ContactTable
-from wagon_model.errors import DerailmentError, SimulationError
-from wagon_model.parameters import LoadState, RigidBody, SgnssWagon
-from wagon_model.suspension import static_deflection
-from wagon_model.suspension_element import (C_D0, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER, N_CONN_COLS,
+from railwear.contact.geometry import ContactTable
+from railwear.wagon_model.errors import DerailmentError, SimulationError
+from railwear.wagon_model.parameters import LoadState, RigidBody, SgnssWagon
+from railwear.wagon_model.suspension import static_deflection
+from railwear.wagon_model.suspension_element import (C_D0, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER, N_CONN_COLS,
                                             N_COORD, N_OUT_COLS, N_RIGID, commit_sliders, connection_nodes,
                                             element_forces, suspension_jacobian)
-from wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_CLEAR, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
+from railwear.wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_CLEAR, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
                                     R_SPIN, R_VALID, R_WHEEL_Y, R_XI, R_YAW, R_YREL, STEP_CLIMBING, STEP_NONFINITE, STEP_OK,
                                     STEP_OUT_OF_TABLE, pack_table, remove_spin, rotation_matrix,
                                     rotation_vector, step_check,
@@ -143,8 +143,8 @@ class WagonModel:
         import exudyn as exu
         from exudyn import itemInterface as ei
 
-        from contact.creep_law import creep_table
-        from wagon_model.exudyn_contact import WheelRailElement
+        from railwear.contact.creep_law import creep_table
+        from railwear.wagon_model.exudyn_contact import WheelRailElement
 
         self.exu, self.ei = exu, ei
         self.wagon, self.layout, self.step = wagon, layout, float(step)
@@ -382,7 +382,7 @@ class WagonModel:
         """Vertical elastic approach [m] of the wheel at table node k under ``load`` [N], shared
         by its contact points in proportion to their Hertz stiffness (points within the gap of
         the first one), so the wagon starts near its static equilibrium."""
-        from contact.hertz import hertz_patch_array
+        from railwear.contact.hertz import hertz_patch_array
 
         ok = np.isfinite(table.gap[k, 0])
         gap = table.gap[k, 0, ok]

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wagon_model.errors import SimulationError
-from wagon_model.model import RunResult, WagonModel
-from wagon_model.parameters import SgnssWagon
-from wagon_model.wheel_rail import dynamics_table
+from railwear.wagon_model.errors import SimulationError
+from railwear.wagon_model.model import RunResult, WagonModel
+from railwear.wagon_model.parameters import SgnssWagon
+from railwear.wagon_model.wheel_rail import dynamics_table
 
 #: the car-body centre starts this far into the stretch (the trailing wheelset is 8 m behind it)
 START_OFFSET = 10.0

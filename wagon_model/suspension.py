@@ -42,7 +42,7 @@ from scipy.optimize import brentq
 
 from numba import njit
 
-from contact._kernel import kernel
+from railwear.contact._kernel import kernel
 
 from .errors import ParameterError
 from .parameters import (

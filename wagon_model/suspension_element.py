@@ -48,12 +48,12 @@ import math
 import numpy as np
 from numba import njit
 
-from contact._kernel import kernel
+from railwear.contact._kernel import kernel
 
-from wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
+from railwear.wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
                                     side_bearer_force_nb)
-from wagon_model.vec3 import cross, dot, mtv, mtvi, mv, mvi
-from wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, all_wheelsets, local_rotation_into,
+from railwear.wagon_model.vec3 import cross, dot, mtv, mtvi, mv, mvi
+from railwear.wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, all_wheelsets, local_rotation_into,
                                     project_on_track, rotation_into)
 
 # connection table columns: node a (moves to make deflection positive; for a primary spring set

@@ -1,5 +1,5 @@
 """Allocation-free 3-vector helpers for the compiled force elements (tuples live in registers)."""
-from contact._kernel import kernel
+from railwear.contact._kernel import kernel
 
 
 @kernel(inline="always")

@@ -36,12 +36,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from contact._kernel import kernel
-from contact.creep_law import creep_forces_nb, creep_table
-from contact.errors import ContactError
-from contact.geometry import MAX_CONTACTS, ContactTable
-from contact.hertz import hertz_patch_array
-from wagon_model.vec3 import cross, dot, mtv, mv
+from railwear.contact._kernel import kernel
+from railwear.contact.creep_law import creep_forces_nb, creep_table
+from railwear.contact.errors import ContactError
+from railwear.contact.geometry import MAX_CONTACTS, ContactTable
+from railwear.contact.hertz import hertz_patch_array
+from railwear.wagon_model.vec3 import cross, dot, mtv, mv
 
 # -- packed contact-table fields -----------------------------------------------------------------
 F_VALID, F_GAP, F_LEVER, F_WHEEL_Y, F_RADIUS, F_DELTA, F_D1, F_A1, F_B1, F_RAIL_Y, F_WEIGHT, F_ID = range(12)
@@ -107,7 +107,7 @@ def dynamics_table(wheel_left, rail, *, wheel_right=None, gauge=1.435, flange_ba
     :data:`DYNAMICS_GAP_TOLERANCE`). Each wheel reads its own side of the table at its lateral
     position relative to its own rail, which in a curve with gauge widening (up to 20 mm, paper
     Eq. 1) differs from the wheelset's by half the widening: hence ±30 mm."""
-    from contact.geometry import WheelsetTrack
+    from railwear.contact.geometry import WheelsetTrack
     wt = WheelsetTrack(wheel_left, rail, right_wheel=wheel_right, gauge=gauge, flange_back=flange_back,
                        nominal_radius=nominal_radius, gap_tolerance=DYNAMICS_GAP_TOLERANCE)
     return wt.table(-y_max, y_max, step)

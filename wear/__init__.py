@@ -6,20 +6,20 @@ USFD / Archard wear laws (:mod:`wear.laws`), patch -> wear depth across the prof
 EN 15313 flange measures (:mod:`wear.flange`) and reports/figures (:mod:`wear.report`).
 SI units inside; the USFD law in its own units (N/mm², µg/(m·mm²)) at its boundary.
 """
-from contact import _numba_cache
+from railwear.contact import _numba_cache
 
 _numba_cache.configure()   # before any kernel module imports numba
-from wear.errors import WearError
-from wear.laws import (ArchardParams, UsfdParams, archard_coefficient, archard_wear,
+from railwear.wear.errors import WearError
+from railwear.wear.laws import (ArchardParams, UsfdParams, archard_coefficient, archard_wear,
                        usfd_wear_rate, wear_index_N_per_mm2)
-from wear.depth import (NOMINAL_RADIUS, RHO_STEEL, ProfileGrid, WearModel, cell_mass_rate,
+from railwear.wear.depth import (NOMINAL_RADIUS, RHO_STEEL, ProfileGrid, WearModel, cell_mass_rate,
                         cell_wear_depth, circumferential_depth, map_strips_to_profile,
                         patch_profile_depth, strip_wear_depth, wear_area)
-from wear.samples import WHEEL_NAMES, ContactSamples, synthetic_samples, wheel_sides
-from wear.accumulate import WearResult, WearSettings, accumulate_wear
-from wear.update import (DEFAULT_DELTA_D, ProfileUpdate, StepScale, scale_to_step, smooth_depth,
+from railwear.wear.samples import WHEEL_NAMES, ContactSamples, synthetic_samples, wheel_sides
+from railwear.wear.accumulate import WearResult, WearSettings, accumulate_wear
+from railwear.wear.update import (DEFAULT_DELTA_D, ProfileUpdate, StepScale, scale_to_step, smooth_depth,
                          smoothing_window, update_profiles, worn_profile)
-from wear.flange import FlangeLimits, FlangeMeasures, check_limits, flange_measures
+from railwear.wear.flange import FlangeLimits, FlangeMeasures, check_limits, flange_measures
 
 __all__ = [
     "WearError", "UsfdParams", "ArchardParams", "usfd_wear_rate", "wear_index_N_per_mm2",

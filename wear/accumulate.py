@@ -19,13 +19,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
-from contact.tangential import (BOUND_ELLIPTIC, BOUND_PARABOLIC, METHOD_FASTRIP, METHOD_FASTSIM,
+from railwear.contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
+from railwear.contact.tangential import (BOUND_ELLIPTIC, BOUND_PARABOLIC, METHOD_FASTRIP, METHOD_FASTSIM,
                                 patch_cells_nb)
-from wear.depth import (MAPPING_ARC, NOMINAL_RADIUS, ProfileGrid, WearModel, _interp_nb,
+from railwear.wear.depth import (MAPPING_ARC, NOMINAL_RADIUS, ProfileGrid, WearModel, _interp_nb,
                         _mapping_code, deposit_strips_nb, strip_wear_nb)
-from wear.errors import WearError
-from wear.samples import WHEEL_NAMES, ContactSamples, wheel_sides
+from railwear.wear.errors import WearError
+from railwear.wear.samples import WHEEL_NAMES, ContactSamples, wheel_sides
 
 __all__ = ["WearSettings", "WearResult", "accumulate_wear"]
 

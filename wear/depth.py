@@ -41,9 +41,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
-from wear.errors import WearError
-from wear.laws import ArchardParams, UsfdParams, archard_coefficient, usfd_wear_rate
+from railwear.contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
+from railwear.wear.errors import WearError
+from railwear.wear.laws import ArchardParams, UsfdParams, archard_coefficient, usfd_wear_rate
 
 __all__ = [
     "RHO_STEEL", "NOMINAL_RADIUS", "LEFT_SIDE", "RIGHT_SIDE", "WearModel", "ProfileGrid",

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from contact.profiles import WheelProfile
-from wear.errors import WearError
+from railwear.contact.profiles import WheelProfile
+from railwear.wear.errors import WearError
 
 __all__ = ["FlangeMeasures", "FlangeLimits", "flange_measures", "check_limits"]
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from wear.errors import WearError
+from railwear.wear.errors import WearError
 
 __all__ = [
     "UsfdParams", "ArchardParams", "usfd_wear_rate", "usfd_rate_nb", "wear_index_N_per_mm2",

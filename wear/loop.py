@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wear.accumulate import WearSettings, accumulate_wear
-from wear.errors import WearError
-from wear.flange import flange_measures
-from wear.samples import ContactSamples
-from wear.update import update_profiles
+from railwear.wear.accumulate import WearSettings, accumulate_wear
+from railwear.wear.errors import WearError
+from railwear.wear.flange import flange_measures
+from railwear.wear.samples import ContactSamples
+from railwear.wear.update import update_profiles
 
 
 @dataclass(frozen=True)

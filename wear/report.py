@@ -13,9 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from contact.profiles import WheelProfile  # noqa: E402
-from wear.errors import WearError  # noqa: E402
-from wear.samples import WHEEL_NAMES  # noqa: E402
+from railwear.contact.profiles import WheelProfile  # noqa: E402
+from railwear.wear.errors import WearError  # noqa: E402
+from railwear.wear.samples import WHEEL_NAMES  # noqa: E402
 
 __all__ = ["wear_area_table", "format_area_table", "plot_wear_depth", "plot_profiles", "save_figure"]
 

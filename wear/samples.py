@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from wear.errors import WearError
+from railwear.wear.errors import WearError
 
 __all__ = ["ContactSamples", "WHEEL_NAMES", "wheel_sides", "synthetic_samples"]
 

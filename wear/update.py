@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
-from wear.depth import ProfileGrid, _arr
-from wear.errors import WearError
+from railwear.contact.profiles import DEFAULT_WHEEL_GRID, WheelProfile
+from railwear.wear.depth import ProfileGrid, _arr
+from railwear.wear.errors import WearError
 
 __all__ = ["DEFAULT_DELTA_D", "StepScale", "ProfileUpdate", "scale_to_step", "smoothing_window",
            "smooth_depth", "worn_profile", "update_profiles"]

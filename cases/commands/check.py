@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from cases.atomic import atomic_output
+from railwear.cases.atomic import atomic_output
 
 _CHOICES = ("twist", "stability", "track-shift", "linear", "all")
 #: options of the linear test: (argparse dest, option name, default [km/h])
@@ -47,11 +47,11 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from cases.checks import TESTS, plot_results, run_checks, verdict_lines, write_hdf5
-    from cases.config import load_case
+    from railwear.cases.checks import TESTS, plot_results, run_checks, verdict_lines, write_hdf5
+    from railwear.cases.config import load_case
 
-    from cases.checks import linear_speeds_kmh
-    from cases.cli import UserInputError
+    from railwear.cases.checks import linear_speeds_kmh
+    from railwear.cases.cli import UserInputError
 
     given = {dest: getattr(args, dest, None) for dest, *_ in _LINEAR_OPTS}
     opt_name = {dest: opt for dest, opt, *_ in _LINEAR_OPTS}

@@ -6,10 +6,10 @@ import math
 import re
 from pathlib import Path
 
-from contact.errors import ProfileError
-from contact.geometry import FLANGE_BACK_SPACING, NOMINAL_GAUGE, NOMINAL_RADIUS, WheelsetTrack
-from contact.profile_io import load_profile
-from contact.profiles import incline, parse_inclination, rail_by_name, s1002_scaled, wheel_by_name
+from railwear.contact.errors import ProfileError
+from railwear.contact.geometry import FLANGE_BACK_SPACING, NOMINAL_GAUGE, NOMINAL_RADIUS, WheelsetTrack
+from railwear.contact.profile_io import load_profile
+from railwear.contact.profiles import incline, parse_inclination, rail_by_name, s1002_scaled, wheel_by_name
 
 
 def add_parser(sub) -> None:
@@ -52,7 +52,7 @@ def _rail(args):
 
 
 def run(args: argparse.Namespace) -> int:
-    from cases.geometry_report import GeometryReport
+    from railwear.cases.geometry_report import GeometryReport
 
     for name in ("gauge", "flange_back", "radius"):
         v = getattr(args, name)

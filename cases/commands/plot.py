@@ -14,7 +14,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from cases.run import plot_result
+    from railwear.cases.run import plot_result
 
     if not args.result.exists():
         raise FileNotFoundError(f"{args.result}: no such result file")

@@ -5,7 +5,7 @@ import argparse
 import json
 from pathlib import Path
 
-from cases.atomic import atomic_output
+from railwear.cases.atomic import atomic_output
 
 
 def _stretch(text: str):
@@ -33,8 +33,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from cases.config import load_case
-    from cases.run import run_case
+    from railwear.cases.config import load_case
+    from railwear.cases.run import run_case
 
     case = load_case(args.case)
     summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet)

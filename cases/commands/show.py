@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from cases.results import read_summary
+    from railwear.cases.results import read_summary
 
     s = read_summary(args.result)
     if args.json:

@@ -34,13 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cases.atomic import atomic_output
+from railwear.cases.atomic import atomic_output
 
-from surrogate import (KrigingSurrogate, SurrogateError, constrained_minimum, point_arrays,
+from railwear.surrogate import (KrigingSurrogate, SurrogateError, constrained_minimum, point_arrays,
                        propose_infill, read_table, resolve_column, surrogate_minimum,
                        training_arrays)
-from surrogate.infill import CRITERIA
-from surrogate.kriging import KRIGING_OPTIONS
+from railwear.surrogate.infill import CRITERIA
+from railwear.surrogate.kriging import KRIGING_OPTIONS
 
 
 def _names(text: str) -> list[str]:
@@ -285,7 +285,7 @@ def run(args: argparse.Namespace) -> int:
 
     figures = []
     if args.plot:
-        from cases.plots_surrogate import plot_constrained_surface, plot_response_surface, plot_rmse_map
+        from railwear.cases.plots_surrogate import plot_constrained_surface, plot_response_surface, plot_rmse_map
 
         figures.append(str(plot_response_surface(sm, args.plot / "surrogate_response.png", opt)))
         figures.append(str(plot_rmse_map(sm, args.plot / "surrogate_rmse.png", opt, infill_pts)))

@@ -51,8 +51,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from cases.cli import UserInputError
-    from cases.sweep import expand, load_sweep, run_sweep
+    from railwear.cases.cli import UserInputError
+    from railwear.cases.sweep import expand, load_sweep, run_sweep
 
     if args.workers is not None and args.scheduler:
         raise UserInputError("--workers applies to the local cluster, not to --scheduler")
