@@ -1,88 +1,165 @@
 """Result files of ``railwear run``: one HDF5 file per run, never half-written.
 
-Layout (SI inside, units as attributes):
+The file follows the convention of :mod:`railwear.hdf5` (root attributes ``format``,
+``format_version``, ``kind = "run"``, ``created`` (UTC), ``railwear_version``; coordinates as
+dimension scales). Layout (format_version 1, SI, units as ``unit`` attributes)::
 
-* root attributes: ``status`` ("complete" | "failed"), ``reason``, ``case_name``, ``created``,
-  ``railwear_version``, ``exudyn_version``, ``numpy_version``, ``seed``, ``wall_time_s``,
-  ``mileage_m``, ``stretch_m`` (s0, s1), ``wheel_names``;
-* ``case_toml``: the case echo (string dataset);
-* ``y``: profile grid [m]; ``initial/dr`` (8, n) [m]; ``initial/flange`` (8, 3) Sh, Sd, qR [m];
-* ``iterations/NNNN/``: ``depth`` (8, n), ``area`` (8,), ``dr`` (8, n), ``flange`` (8, 3) and
-  attributes ``direction``, ``simulated_distance_m``, ``step_distance_m``, ``mileage_m``,
-  ``wall_time_s``;
-* ``summary/``: ``wear_area_m2`` (8,), ``depth`` (8, n) total, ``final_dr`` (8, n);
-* ``samples/``: the contact samples of the last iteration, thinned (wear.samples layout).
+    /                    attrs: status ("complete" | "failed"), reason, case_name, seed,
+                         wall_time_s, mileage_m, stretch_m (s0, s1), n_iterations,
+                         exudyn_version, numpy_version
+    case_toml            the case echo (string)
+    wheel      (8,)      scale: 1L 1R … 4R
+    flange_measure (3,)  scale: Sh Sd qR
+    y          (n,)      scale: profile grid [m]
+    initial/dr      (wheel, y)  [m]     initial/flange (wheel, flange_measure) [m]
+    iterations/iteration (k,)   scale: 1 … k
+    iterations/depth, dr (iteration, wheel, y) [m]; area (iteration, wheel) [m²];
+               flange (iteration, wheel, flange_measure) [m]; direction (iteration) str;
+               simulated_distance_m, step_distance_m, mileage_m, wall_time_s (iteration)
+    summary/wear_area_m2 (wheel) [m²], depth (wheel, y) total [m], final_dr (wheel, y) [m]
+    samples/             the contact samples of the last iteration, thinned (wear.samples
+                         layout; time (sample) is a scale, wheel and samples/patch attached)
+    history/             failed runs only: the dynamics of the failed iteration up to the
+                         failure — time (scale) [s], s [m], speed [m/s], drive_force [N],
+                         Y, Q [N] and wheel_lift [m] (time, wheel), wheelset_y [m] and
+                         wheelset_yaw [rad] (time, wheelset), record (time, wheel, slot,
+                         record_field) with the wheel–rail element's record (wagon_model
+                         REC_NAMES); attrs status, message, iteration (0-based), mu
 
-The file is written under a temporary name in the target folder and renamed when complete
-(:func:`cases.atomic.atomic_output`), so an interrupted run leaves no partial result.
+``y`` … ``summary`` are absent when the run failed before its profiles were set up, ``summary``
+when no iteration completed. The file is written under a temporary name in the target folder and
+renamed when complete (:func:`cases.atomic.atomic_output`), so an interrupted run leaves no partial
+result. Read it with :func:`railwear.open_result`.
 """
 from __future__ import annotations
 
-import datetime as _dt
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from railwear import hdf5 as rh5
 from railwear.cases.atomic import atomic_output
+from railwear.hdf5 import WHEEL_NAMES
 
-WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
+FLANGE_MEASURES = ("Sh", "Sd", "qR")
 
 
 def _versions() -> dict:
     import exudyn
     import numpy
 
-    try:
-        from importlib.metadata import version
-        rw = version("railwear")
-    except Exception:  # pragma: no cover - not installed
-        rw = "unknown"
-    return {"railwear_version": rw, "exudyn_version": exudyn.__version__, "numpy_version": numpy.__version__}
+    return {"exudyn_version": exudyn.__version__, "numpy_version": numpy.__version__}
 
 
 def write_result(path, *, case_name: str, case_toml: str, status: str, reason: str = "", loop=None,
-                 stretch=(0.0, 0.0), seed: int = 0, wall_time: float = 0.0, thin: int = 10) -> Path:
-    """Write the result file atomically; ``loop`` is a :class:`wear.loop.LoopResult` or None."""
+                 stretch=(0.0, 0.0), seed: int = 0, wall_time: float = 0.0, thin: int = 10,
+                 history=None) -> Path:
+    """Write the result file atomically; ``loop`` is a :class:`wear.loop.LoopResult` (complete or
+    the partial one of a failed run) or None; ``history`` the :class:`wagon_model.model.RunResult`
+    of a failed iteration up to the failure (``err.result``) or None."""
     path = Path(path)
     with atomic_output(path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with rh5.create(tmp, "run") as f:
             f.attrs.update(_versions())
             f.attrs["status"] = status
             f.attrs["reason"] = reason
             f.attrs["case_name"] = case_name
-            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
             f.attrs["seed"] = int(seed)
             f.attrs["wall_time_s"] = float(wall_time)
             f.attrs["stretch_m"] = np.asarray(stretch, dtype=float)
-            f.attrs["wheel_names"] = ",".join(WHEEL_NAMES)
-            f.create_dataset("case_toml", data=case_toml)
             f.attrs["mileage_m"] = float(loop.mileage) if loop is not None else 0.0
-            if loop is None:
-                return path
-            f.create_dataset("y", data=loop.y).attrs["unit"] = "m"
-            g = f.create_group("initial")
-            g.create_dataset("dr", data=loop.initial_dr).attrs["unit"] = "m"
-            g.create_dataset("flange", data=loop.initial_flange).attrs["columns"] = "Sh,Sd,qR [m]"
-            it_g = f.create_group("iterations")
-            for k, it in enumerate(loop.iterations):
-                gi = it_g.create_group(f"{k:04d}")
-                gi.create_dataset("depth", data=it.depth, compression="gzip")
-                gi.create_dataset("area", data=it.area)
-                gi.create_dataset("dr", data=it.profiles_dr, compression="gzip")
-                gi.create_dataset("flange", data=it.flange)
-                gi.attrs.update(direction=it.direction, simulated_distance_m=it.simulated_distance,
-                                step_distance_m=it.step_distance, mileage_m=it.mileage, wall_time_s=it.wall_time)
-            s = f.create_group("summary")
-            if loop.iterations:
-                s.create_dataset("wear_area_m2", data=loop.area)
-                s.create_dataset("depth", data=loop.total_depth, compression="gzip")
-                s.create_dataset("final_dr", data=loop.iterations[-1].profiles_dr, compression="gzip")
-            if loop.last_samples is not None:
-                loop.last_samples.subset(0, loop.last_samples.n_samples).write_hdf5(f.create_group("samples")) \
-                    if thin <= 1 else _thinned(loop.last_samples, thin).write_hdf5(f.create_group("samples"))
+            f.attrs["n_iterations"] = len(loop.iterations) if loop is not None else 0
+            f.create_dataset("case_toml", data=case_toml, dtype=rh5.STR)
+            wheel = rh5.scale(f, "wheel", WHEEL_NAMES)
+            fm = rh5.scale(f, "flange_measure", FLANGE_MEASURES)
+            if loop is not None:
+                _write_loop(f, loop, wheel, fm, thin)
+            if history is not None:
+                _write_history(f.create_group("history"), history, wheel,
+                               len(loop.iterations) if loop is not None else 0)
     return path
+
+
+def _write_loop(f, loop, wheel, fm, thin: int) -> None:
+    y = rh5.scale(f, "y", loop.y, unit="m")
+    g = f.create_group("initial")
+    rh5.dataset(g, "dr", loop.initial_dr, (wheel, y), unit="m", compress=True)
+    rh5.dataset(g, "flange", loop.initial_flange, (wheel, fm), unit="m")
+    its = loop.iterations
+    k, n = len(its), loop.y.size
+    gi = f.create_group("iterations")
+    it = rh5.scale(gi, "iteration", np.arange(1, k + 1, dtype=np.int64))
+
+    def stack(name, shape):
+        return np.stack([getattr(i, name) for i in its]) if its else np.zeros((0, *shape))
+
+    rh5.dataset(gi, "depth", stack("depth", (8, n)), (it, wheel, y), unit="m", compress=True)
+    rh5.dataset(gi, "dr", stack("profiles_dr", (8, n)), (it, wheel, y), unit="m", compress=True)
+    rh5.dataset(gi, "area", stack("area", (8,)), (it, wheel), unit="m2")
+    rh5.dataset(gi, "flange", stack("flange", (8, 3)), (it, wheel, fm), unit="m")
+    d = gi.create_dataset("direction", data=np.asarray([i.direction for i in its], dtype=object), dtype=rh5.STR)
+    rh5.attach(d, it)
+    for name, attr in (("simulated_distance_m", "simulated_distance"), ("step_distance_m", "step_distance"),
+                       ("mileage_m", "mileage"), ("wall_time_s", "wall_time")):
+        rh5.dataset(gi, name, np.asarray([getattr(i, attr) for i in its], dtype=float), (it,),
+                    unit="s" if name.endswith("_s") else "m")
+    if its:
+        s = f.create_group("summary")
+        rh5.dataset(s, "wear_area_m2", loop.area, (wheel,), unit="m2")
+        rh5.dataset(s, "depth", loop.total_depth, (wheel, y), unit="m", compress=True)
+        rh5.dataset(s, "final_dr", its[-1].profiles_dr, (wheel, y), unit="m", compress=True)
+    if loop.last_samples is not None:
+        smp = loop.last_samples if thin <= 1 else _thinned(loop.last_samples, thin)
+        gs = f.create_group("samples")
+        smp.write_hdf5(gs)
+        gs.attrs["thin"] = int(max(thin, 1))
+        gs.attrs["iteration"] = k
+        _attach_sample_scales(gs, wheel)
+
+
+def _attach_sample_scales(gs, wheel) -> None:
+    """Dimension scales on the contact samples: time (when recorded), wheel, patch slot."""
+    n_patch = gs["valid"].shape[2]
+    patch = rh5.scale(gs, "patch", np.arange(n_patch, dtype=np.int64))
+    t = None
+    if "time" in gs:
+        gs["time"].make_scale("time")
+        t = gs["time"]
+    for name, ds in gs.items():
+        if name in ("time", "patch") or not isinstance(ds, h5py.Dataset):
+            continue
+        rh5.attach(ds, t, wheel if ds.ndim >= 2 else None, patch if ds.ndim >= 3 else None)
+
+
+def _write_history(g, run, wheel, iteration: int) -> None:
+    """The failed iteration's dynamics up to the failure (a wagon_model RunResult)."""
+    from railwear.wagon_model.wheel_rail import REC_NAMES
+
+    g.attrs["status"] = str(getattr(run, "status", "failed"))
+    g.attrs["message"] = str(getattr(run, "message", ""))
+    g.attrs["iteration"] = int(iteration)
+    g.attrs["mu"] = float(getattr(run, "mu", np.nan))
+    g.attrs["wall_time_s"] = float(getattr(run, "wall_time", 0.0))
+    g.attrs["wheel_order"] = ("as simulated, leading wheelset first (for a reverse-running iteration "
+                              "the simulated 1L is the physical 4R and lateral signs flip)")
+    t = rh5.scale(g, "time", run.time, unit="s")
+    ws = rh5.scale(g, "wheelset", np.arange(1, 5, dtype=np.int64))
+    slot = rh5.scale(g, "slot", np.arange(np.shape(run.record)[2], dtype=np.int64))
+    rf = rh5.scale(g, "record_field", REC_NAMES)
+    rh5.dataset(g, "s", run.s, (t,), unit="m")
+    rh5.dataset(g, "speed", run.speed, (t,), unit="m/s")
+    rh5.dataset(g, "drive_force", run.drive_force, (t,), unit="N")
+    rh5.dataset(g, "Y", run.Y, (t, wheel), unit="N", compress=True)
+    rh5.dataset(g, "Q", run.Q, (t, wheel), unit="N", compress=True)
+    rh5.dataset(g, "wheel_lift", run.wheel_lift, (t, wheel), unit="m", compress=True)
+    rh5.dataset(g, "wheelset_y", run.wheelset_y, (t, ws), unit="m", compress=True)
+    rh5.dataset(g, "wheelset_yaw", run.wheelset_yaw, (t, ws), unit="rad", compress=True)
+    rh5.dataset(g, "record", run.record, (t, wheel, slot, rf), unit="SI (per record_field)", compress=True)
+    if getattr(run, "sleeper", None) is not None:
+        dof = rh5.scale(g, "sleeper_dof", ("lateral", "vertical", "roll"))
+        rh5.dataset(g, "sleeper", run.sleeper, (t, ws, dof), unit="m, m, rad", compress=True)
 
 
 def _thinned(samples, thin: int):
@@ -129,19 +206,16 @@ class ResultSummary:
 
 
 def read_summary(path) -> ResultSummary:
-    """Summary of an existing result file (``railwear show``)."""
+    """Summary of an existing result file (``railwear show``); refuses foreign and newer files
+    (:class:`railwear.hdf5.ResultFileError`)."""
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except (OSError, FileNotFoundError) as exc:
-        raise FileNotFoundError(f"{path}: not a readable railwear result file ({exc})") from None
-    with f:
+    with rh5.open_file(path, kind="run") as f:
         areas = {}
         total = 0.0
-        n_it = len(f["iterations"]) if "iterations" in f else 0
+        n_it = int(f.attrs.get("n_iterations", 0))
         if "summary" in f and "wear_area_m2" in f["summary"]:
             a = f["summary/wear_area_m2"][()] * 1e6
-            areas = {n: float(v) for n, v in zip(WHEEL_NAMES, a)}
+            areas = {n: float(v) for n, v in zip(rh5.strings(f["wheel"]), a)}
             total = float(a.sum())
         return ResultSummary(str(f.attrs.get("status", "?")), str(f.attrs.get("reason", "")),
                              str(f.attrs.get("case_name", "?")), total, areas,

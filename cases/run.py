@@ -224,19 +224,20 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         if fail_after is not None and state["iteration"] >= fail_after:
             raise WearError("test", f"injected failure after iteration {state['iteration']}")
 
-    status, reason, loop = "complete", "", None
+    status, reason, loop, history = "complete", "", None, None
     try:
         loop = wear_loop(simulate, profiles0, settings, wsettings, on_iteration=on_iteration)
     except (WagonModelError, WearError) as exc:
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
         loop = getattr(exc, "loop", None)
+        history = getattr(exc, "result", None)     # the dynamics up to the failure
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t_start
     write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
                  loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
-                 thin=case.output.thin_samples)
+                 thin=case.output.thin_samples, history=history)
     areas = {}
     total = 0.0
     if loop is not None and loop.iterations:

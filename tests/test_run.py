@@ -53,8 +53,8 @@ def test_result_file_complete_and_consistent(short_run):
         n = f["y"].shape[0]
         assert n == 1201
         assert f["initial/dr"].shape == (8, n)
-        it = f["iterations/0000"]
-        assert it["depth"].shape == (8, n) and it["dr"].shape == (8, n)
+        it = f["iterations"]
+        assert it["depth"].shape[1:] == (8, n) and it["dr"].shape[1:] == (8, n)
         assert np.all(it["depth"][()] >= 0)
         assert f["summary/wear_area_m2"].shape == (8,)
         assert "exudyn_version" in f.attrs and "seed" in f.attrs

@@ -106,6 +106,7 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
     dynamics with the 8 current profiles ("forward" or "reverse") and returns samples of the
     physical wheels 1L … 4R. ``profiles``: 8 initial :class:`contact.profiles.WheelProfile`.
     ``on_iteration(LoopResult)`` is called after each iteration (progress, checkpoints).
+    An exception raised inside the loop carries the partial :class:`LoopResult` as ``.loop``.
     """
     ws = wear_settings or WearSettings()
     profiles = tuple(profiles)
@@ -116,35 +117,44 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
     res = LoopResult(grid_y, np.stack([p.dr_at(grid_y) for p in profiles]), _measures(profiles))
     res.profiles = profiles
     mileage = 0.0
-    for k in range(settings.max_iterations):
-        if mileage >= settings.mileage * (1 - 1e-9):
-            break
-        t0 = time.perf_counter()
-        direction = "reverse" if (settings.round_trip and k % 2 == 1) else "forward"
-        samples, distance, run = simulate(profiles, direction)
-        if not isinstance(samples, ContactSamples):
-            samples = ContactSamples.from_mapping(samples)
-        if not (distance > 0):
-            raise WearError("distance", f"the dynamics ran {distance!r} m")
-        wr = accumulate_wear(samples, profiles, ws)
-        remaining = settings.mileage - mileage
-        if float(np.max(wr.depth)) <= 0.0:
-            raise WearError("depth", "the run produced no wear at all (no contact samples in slip?)")
-        upd = update_profiles(profiles, wr.depth, wr.grids, distance, settings.delta_d,
-                              window_fraction=settings.window_fraction)
-        if upd.step_distance > remaining:
-            # the last step: apply exactly the remaining mileage
-            upd = update_profiles(profiles, wr.depth, wr.grids, distance,
-                                  settings.delta_d * remaining / upd.step_distance,
+    try:
+        for k in range(settings.max_iterations):
+            if mileage >= settings.mileage * (1 - 1e-9):
+                break
+            t0 = time.perf_counter()
+            direction = "reverse" if (settings.round_trip and k % 2 == 1) else "forward"
+            samples, distance, run = simulate(profiles, direction)
+            if not isinstance(samples, ContactSamples):
+                samples = ContactSamples.from_mapping(samples)
+            if not (distance > 0):
+                raise WearError("distance", f"the dynamics ran {distance!r} m")
+            wr = accumulate_wear(samples, profiles, ws)
+            remaining = settings.mileage - mileage
+            if float(np.max(wr.depth)) <= 0.0:
+                raise WearError("depth", "the run produced no wear at all (no contact samples in slip?)")
+            upd = update_profiles(profiles, wr.depth, wr.grids, distance, settings.delta_d,
                                   window_fraction=settings.window_fraction)
-        profiles = tuple(upd.profiles)
-        mileage += upd.step_distance
-        res.iterations.append(Iteration(direction, distance, upd.step_distance, mileage, upd.depth, upd.area,
-                                        np.stack([p.dr_at(grid_y) for p in profiles]), _measures(profiles),
-                                        time.perf_counter() - t0))
-        res.profiles = profiles
-        res.last_samples = samples
-        res.last_run = run
-        if on_iteration is not None:
-            on_iteration(res)
+            if upd.step_distance > remaining:
+                # the last step: apply exactly the remaining mileage
+                upd = update_profiles(profiles, wr.depth, wr.grids, distance,
+                                      settings.delta_d * remaining / upd.step_distance,
+                                      window_fraction=settings.window_fraction)
+            profiles = tuple(upd.profiles)
+            mileage += upd.step_distance
+            res.iterations.append(Iteration(direction, distance, upd.step_distance, mileage, upd.depth, upd.area,
+                                            np.stack([p.dr_at(grid_y) for p in profiles]), _measures(profiles),
+                                            time.perf_counter() - t0))
+            res.profiles = profiles
+            res.last_samples = samples
+            res.last_run = run
+            if on_iteration is not None:
+                on_iteration(res)
+    except Exception as exc:
+        # the partial result (the completed iterations) goes with the error: a failed run
+        # keeps what it had done (cases.run writes it)
+        try:
+            exc.loop = res
+        except AttributeError:  # pragma: no cover - an exception type without attributes
+            pass
+        raise
     return res

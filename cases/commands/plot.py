@@ -14,10 +14,16 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from railwear import hdf5
+    from railwear.cases.cli import UserInputError
     from railwear.cases.run import plot_result
 
     if not args.result.exists():
         raise FileNotFoundError(f"{args.result}: no such result file")
+    try:
+        hdf5.open_file(args.result, kind="run").close()     # foreign or newer file: one line, exit 2
+    except hdf5.ResultFileError as exc:
+        raise UserInputError(str(exc)) from None
     for f in plot_result(args.result, args.out or args.result.parent):
         print(f"figure: {f}")
     return 0

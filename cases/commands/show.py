@@ -15,9 +15,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from railwear.cases.cli import UserInputError
     from railwear.cases.results import read_summary
+    from railwear.hdf5 import ResultFileError
 
-    s = read_summary(args.result)
+    try:
+        s = read_summary(args.result)
+    except ResultFileError as exc:      # foreign or newer file: one line, exit 2
+        raise UserInputError(str(exc)) from None
     if args.json:
         print(json.dumps(s.as_dict(), indent=1))
     else:

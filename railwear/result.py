@@ -1,0 +1,270 @@
+"""Read a run's result file: :func:`open_result` → a typed :class:`Result` (for notebooks).
+
+All arrays are SI (m, m², N, s, rad), loaded into memory (the file is closed on return). Wheel
+order 1L, 1R, … 4R (``Result.wheels``). Iteration numbers: 0 is the initial profile, 1 … k the
+profiles after each wear iteration. Example::
+
+    import railwear
+    r = railwear.open_result("out/demo_short.h5")
+    ax.plot(r.y * 1e3, r.wear.total_depth[r.wheel_index("1L")] * 1e6)   # µm over mm
+    if r.history is not None:                                           # a failed run
+        ax.plot(r.history.s, r.history.y_over_q[:, 0])
+
+:meth:`Result.to_xarray` / :meth:`History.to_xarray` give labelled ``xarray.Dataset`` s when the
+optional extra ``railwear[xarray]`` is installed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from railwear import hdf5 as rh5
+from railwear.hdf5 import ResultFileError
+
+__all__ = ["open_result", "Result", "Metadata", "Profiles", "Wear", "History", "ResultFileError"]
+
+
+@dataclass(frozen=True)
+class Metadata:
+    """What the run was: case, status and provenance."""
+
+    case_name: str
+    case_toml: str          #: the case echo (TOML text), as run
+    status: str             #: "complete" | "failed"
+    reason: str             #: why it failed ("" when complete)
+    created: str            #: UTC, ISO 8601
+    railwear_version: str
+    format_version: int
+    seed: int               #: irregularity seed
+    stretch_m: tuple        #: (s0, s1) [m]
+    wall_time_s: float
+    mileage_m: float        #: mileage the applied wear represents [m]
+    n_iterations: int
+    exudyn_version: str = ""
+    numpy_version: str = ""
+
+
+@dataclass(frozen=True)
+class Profiles:
+    """Wheel profiles per iteration on the grid ``y`` (0 = initial, 1 … k after each iteration)."""
+
+    y: np.ndarray           #: (n,) lateral coordinate on the wheel profile [m] (field side +)
+    iteration: np.ndarray   #: (k+1,) 0 … k
+    dr: np.ndarray          #: (k+1, 8, n) radius offset r(y) − r0 [m]
+    flange: np.ndarray      #: (k+1, 8, 3) EN 15313 Sh, Sd, qR [m] (NaN where not measurable)
+
+    @property
+    def sh(self) -> np.ndarray:
+        """(k+1, 8) flange height Sh [m]."""
+        return self.flange[..., 0]
+
+    @property
+    def sd(self) -> np.ndarray:
+        """(k+1, 8) flange thickness Sd [m]."""
+        return self.flange[..., 1]
+
+    @property
+    def qr(self) -> np.ndarray:
+        """(k+1, 8) flange slope qR [m]."""
+        return self.flange[..., 2]
+
+
+@dataclass(frozen=True)
+class Wear:
+    """Applied wear per iteration (1 … k) and in total."""
+
+    iteration: np.ndarray             #: (k,) 1 … k
+    direction: tuple                  #: (k,) "forward" | "reverse"
+    simulated_distance_m: np.ndarray  #: (k,) distance run in the dynamics [m]
+    step_distance_m: np.ndarray       #: (k,) mileage each iteration's wear represents [m]
+    mileage_m: np.ndarray             #: (k,) cumulative mileage [m]
+    wall_time_s: np.ndarray           #: (k,)
+    depth: np.ndarray                 #: (k, 8, n) wear depth [m]
+    area: np.ndarray                  #: (k, 8) wear area [m²]
+
+    @property
+    def total_depth(self) -> np.ndarray:
+        """(8, n) summed wear depth [m] (zeros when no iteration completed)."""
+        return self.depth.sum(axis=0)
+
+    @property
+    def total_area(self) -> np.ndarray:
+        """(8,) summed wear area [m²]."""
+        return self.area.sum(axis=0)
+
+
+@dataclass(frozen=True)
+class History:
+    """The dynamics of a failed iteration up to the failure (wheel order as simulated: see
+    ``wheel_order``)."""
+
+    iteration: int          #: 0-based index of the failed wear iteration
+    status: str
+    message: str            #: the failure as the model reported it
+    wheel_order: str
+    mu: float
+    time: np.ndarray        #: (m,) [s]
+    s: np.ndarray           #: (m,) car body arc length [m]
+    speed: np.ndarray       #: (m,) [m/s]
+    drive_force: np.ndarray  #: (m,) [N]
+    Y: np.ndarray           #: (m, 8) lateral wheel force, track frame [N]
+    Q: np.ndarray           #: (m, 8) vertical wheel force [N]
+    wheel_lift: np.ndarray  #: (m, 8) [m]
+    wheelset_y: np.ndarray  #: (m, 4) lateral displacement relative to the track [m]
+    wheelset_yaw: np.ndarray  #: (m, 4) yaw relative to the track [rad]
+    record: np.ndarray      #: (m, 8, 3, n_field) wheel–rail element record (``record_fields``)
+    record_fields: tuple
+    sleeper: np.ndarray | None = None   #: (m, 4, 3) discrete track: lateral, vertical [m], roll [rad]
+
+    @property
+    def y_over_q(self) -> np.ndarray:
+        """(m, 8) derailment quotient Y/Q [-] (NaN where Q = 0)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.Q != 0, self.Y / np.where(self.Q != 0, self.Q, 1.0), np.nan)
+
+    def field(self, name: str) -> np.ndarray:
+        """(m, 8, 3) one field of the element record, e.g. ``"wheel_y"``, ``"normal_force"``."""
+        if name not in self.record_fields:
+            raise KeyError(f"record field {name!r}: not one of {', '.join(self.record_fields)}")
+        return self.record[..., self.record_fields.index(name)]
+
+    def to_xarray(self):
+        """The history as an ``xarray.Dataset`` over time (needs ``railwear[xarray]``)."""
+        xr = _xarray()
+        wheels = list(rh5.WHEEL_NAMES)
+        data = {"s": ("time", self.s, {"units": "m"}), "speed": ("time", self.speed, {"units": "m/s"}),
+                "drive_force": ("time", self.drive_force, {"units": "N"}),
+                "Y": (("time", "wheel"), self.Y, {"units": "N"}), "Q": (("time", "wheel"), self.Q, {"units": "N"}),
+                "wheel_lift": (("time", "wheel"), self.wheel_lift, {"units": "m"}),
+                "wheelset_y": (("time", "wheelset"), self.wheelset_y, {"units": "m"}),
+                "wheelset_yaw": (("time", "wheelset"), self.wheelset_yaw, {"units": "rad"}),
+                "record": (("time", "wheel", "slot", "record_field"), self.record)}
+        if self.sleeper is not None:
+            data["sleeper"] = (("time", "wheelset", "sleeper_dof"), self.sleeper)
+        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}), "wheel": wheels,
+                                        "wheelset": np.arange(1, 5), "record_field": list(self.record_fields)},
+                          attrs={"iteration": self.iteration, "status": self.status, "message": self.message,
+                                 "wheel_order": self.wheel_order})
+
+
+@dataclass(frozen=True)
+class Result:
+    """A run's result file, read by :func:`open_result`."""
+
+    path: Path
+    meta: Metadata
+    wheels: tuple            #: ("1L", "1R", … "4R")
+    profiles: Profiles | None     #: None when the run failed before its profiles were set up
+    wear: Wear | None
+    samples: object | None   #: :class:`railwear.wear.samples.ContactSamples` of the last iteration (thinned)
+    samples_thin: int
+    history: History | None  #: failed runs: the dynamics up to the failure
+
+    @property
+    def y(self) -> np.ndarray:
+        """(n,) profile grid [m]."""
+        return self.profiles.y if self.profiles is not None else np.zeros(0)
+
+    @property
+    def failed(self) -> bool:
+        return self.meta.status != "complete"
+
+    def wheel_index(self, name: str) -> int:
+        try:
+            return self.wheels.index(name)
+        except ValueError:
+            raise KeyError(f"wheel {name!r}: not one of {', '.join(self.wheels)}") from None
+
+    def to_xarray(self):
+        """Profiles, wear and flange measures as an ``xarray.Dataset`` with coordinates
+        ``wheel``, ``y`` [m], ``iteration`` (0 … k; wear depth and area are 0 at iteration 0,
+        where no wear has been applied) and ``mileage_m`` along ``iteration``. Needs the optional
+        extra ``railwear[xarray]``."""
+        xr = _xarray()
+        attrs = {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(self.meta).items()}
+        attrs["path"] = str(self.path)
+        if self.profiles is None:
+            return xr.Dataset(coords={"wheel": list(self.wheels)}, attrs=attrs)
+        p, w = self.profiles, self.wear
+        n = p.y.size
+        depth = np.concatenate([np.zeros((1, len(self.wheels), n)), w.depth])
+        area = np.concatenate([np.zeros((1, len(self.wheels))), w.area])
+        mileage = np.concatenate([[0.0], w.mileage_m])
+        direction = np.asarray(["", *w.direction], dtype=object)
+        return xr.Dataset(
+            {"dr": (("iteration", "wheel", "y"), p.dr, {"units": "m", "long_name": "radius offset r(y) - r0"}),
+             "depth": (("iteration", "wheel", "y"), depth, {"units": "m", "long_name": "wear depth of the iteration"}),
+             "area": (("iteration", "wheel"), area, {"units": "m2", "long_name": "wear area of the iteration"}),
+             "Sh": (("iteration", "wheel"), p.sh, {"units": "m", "long_name": "flange height (EN 15313)"}),
+             "Sd": (("iteration", "wheel"), p.sd, {"units": "m", "long_name": "flange thickness (EN 15313)"}),
+             "qR": (("iteration", "wheel"), p.qr, {"units": "m", "long_name": "flange slope (EN 15313)"}),
+             "direction": ("iteration", direction)},
+            coords={"iteration": p.iteration, "wheel": list(self.wheels), "y": ("y", p.y, {"units": "m"}),
+                    "mileage_m": ("iteration", mileage, {"units": "m"})},
+            attrs=attrs)
+
+
+def _xarray():
+    try:
+        import xarray
+    except ImportError:
+        raise ImportError("to_xarray() needs xarray: install the optional extra, "
+                          "pip install 'railwear[xarray]'") from None
+    return xarray
+
+
+def open_result(path) -> Result:
+    """Read a result file written by ``railwear run`` (or :func:`railwear.cases.run.run_case`).
+
+    Raises :class:`FileNotFoundError` when the file is missing and
+    :class:`~railwear.hdf5.ResultFileError` for a file that is not a railwear run file, or that
+    a newer railwear wrote (its ``format_version`` is above :data:`railwear.hdf5.FORMAT_VERSION`).
+    """
+    path = Path(path)
+    with rh5.open_file(path, kind="run") as f:
+        a = f.attrs
+        try:
+            meta = Metadata(
+                case_name=str(a["case_name"]), case_toml=rh5.text(f["case_toml"]), status=str(a["status"]),
+                reason=str(a.get("reason", "")), created=str(a["created"]),
+                railwear_version=str(a["railwear_version"]), format_version=int(a["format_version"]),
+                seed=int(a.get("seed", 0)), stretch_m=tuple(float(v) for v in np.atleast_1d(a.get("stretch_m", []))),
+                wall_time_s=float(a.get("wall_time_s", 0.0)), mileage_m=float(a.get("mileage_m", 0.0)),
+                n_iterations=int(a.get("n_iterations", 0)), exudyn_version=str(a.get("exudyn_version", "")),
+                numpy_version=str(a.get("numpy_version", "")))
+            wheels = tuple(rh5.strings(f["wheel"]))
+            profiles = wear = None
+            if "y" in f:
+                it = f["iterations"]
+                k = it["iteration"].shape[0]
+                profiles = Profiles(
+                    y=f["y"][()], iteration=np.arange(k + 1),
+                    dr=np.concatenate([f["initial/dr"][()][None], it["dr"][()]]),
+                    flange=np.concatenate([f["initial/flange"][()][None], it["flange"][()]]))
+                wear = Wear(iteration=it["iteration"][()], direction=tuple(rh5.strings(it["direction"])),
+                            simulated_distance_m=it["simulated_distance_m"][()],
+                            step_distance_m=it["step_distance_m"][()], mileage_m=it["mileage_m"][()],
+                            wall_time_s=it["wall_time_s"][()], depth=it["depth"][()], area=it["area"][()])
+            samples, thin = None, 0
+            if "samples" in f:
+                from railwear.wear.samples import ContactSamples
+
+                samples = ContactSamples.read_hdf5(f["samples"])
+                thin = int(f["samples"].attrs.get("thin", 1))
+            history = _read_history(f["history"]) if "history" in f else None
+        except KeyError as exc:
+            raise ResultFileError(path, f"damaged run file: {exc.args[0] if exc.args else exc}") from None
+    return Result(path, meta, wheels, profiles, wear, samples, thin, history)
+
+
+def _read_history(g) -> History:
+    a = g.attrs
+    return History(iteration=int(a["iteration"]), status=str(a.get("status", "failed")),
+                   message=str(a.get("message", "")), wheel_order=str(a.get("wheel_order", "")),
+                   mu=float(a.get("mu", np.nan)), time=g["time"][()], s=g["s"][()], speed=g["speed"][()],
+                   drive_force=g["drive_force"][()], Y=g["Y"][()], Q=g["Q"][()], wheel_lift=g["wheel_lift"][()],
+                   wheelset_y=g["wheelset_y"][()], wheelset_yaw=g["wheelset_yaw"][()], record=g["record"][()],
+                   record_fields=tuple(rh5.strings(g["record_field"])),
+                   sleeper=g["sleeper"][()] if "sleeper" in g else None)
