@@ -503,27 +503,61 @@ def _linear_lines(v, verdict, stability=None) -> list[str]:
 
 
 def write_hdf5(path, case, results: list[CheckResult]) -> None:
-    """One HDF5 file: root attrs (case name, created), ``case_toml``, per test a group with the
-    JSON values as attribute ``values_json`` and the series as datasets (SI)."""
-    import datetime as _dt
-    import json
-
-    import h5py
-
+    """One HDF5 file in the :mod:`railwear.hdf5` convention (``kind = "check"``): root attrs
+    case_name, units; ``case_toml``; per test a group with attributes ``verdict`` ("pass" |
+    "fail" | "none"), ``pass`` (bool, when there is a verdict), ``wall_time_s``, the values as
+    the sub-group ``values/`` (scalars → attributes, lists → datasets, dicts → sub-groups:
+    :func:`railwear.hdf5.write_mapping`), notes as a string dataset, and the series as datasets
+    (SI); a series named ``s``, ``t`` or ``speed`` is the dimension scale of the series of the
+    same length."""
+    from railwear import hdf5 as rh5
     from railwear.cases.atomic import atomic_output
 
     with atomic_output(path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with rh5.create(tmp, "check") as f:
             f.attrs["case_name"] = case.name
-            f.attrs["created"] = _dt.datetime.now().isoformat(timespec="seconds")
             f.attrs["units"] = "SI (m, N, s, m/s)"
-            f["case_toml"] = case.to_toml()
+            f.create_dataset("case_toml", data=case.to_toml(), dtype=rh5.STR)
             for r in results:
                 g = f.create_group(r.test)
-                g.attrs["values_json"] = json.dumps(r.as_json(), default=float)
-                g.attrs["pass"] = bool(r.passed)
+                g.attrs["verdict"] = "none" if r.passed is None else ("pass" if r.passed else "fail")
+                if r.passed is not None:
+                    g.attrs["pass"] = bool(r.passed)
+                g.attrs["wall_time_s"] = float(r.wall_time)
+                rh5.write_mapping(g.create_group("values"), r.values)
+                g.create_dataset("notes", data=np.asarray([str(n) for n in r.notes], dtype=object), dtype=rh5.STR)
+                axis = None
+                for k in ("s", "t", "speed"):
+                    if k in r.series and np.ndim(r.series[k]) == 1:
+                        axis = k
+                        break
                 for k, a in r.series.items():
                     g[k] = np.asarray(a)
+                if axis is not None:
+                    sc = g[axis]
+                    sc.make_scale(axis)
+                    for k in r.series:
+                        if k != axis and g[k].ndim >= 1 and g[k].shape[0] == sc.shape[0]:
+                            rh5.attach(g[k], sc)
+
+
+def read_hdf5(path) -> dict:
+    """A check file written by :func:`write_hdf5` as ``{test: {"verdict", "passed", "wall_time_s",
+    "values", "notes", "series"}}`` plus ``"case_name"``; refuses foreign or newer files."""
+    from railwear import hdf5 as rh5
+
+    out = {}
+    with rh5.open_file(path, kind="check") as f:
+        out["case_name"] = str(f.attrs["case_name"])
+        for test, g in f.items():
+            if test == "case_toml":
+                continue
+            out[test] = {"verdict": str(g.attrs["verdict"]),
+                         "passed": bool(g.attrs["pass"]) if "pass" in g.attrs else None,
+                         "wall_time_s": float(g.attrs["wall_time_s"]),
+                         "values": rh5.read_mapping(g["values"]), "notes": rh5.strings(g["notes"]),
+                         "series": {k: v[()] for k, v in g.items() if k not in ("values", "notes")}}
+    return out
 
 
 def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:

@@ -107,7 +107,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import datetime as _dt
 import difflib
 import io
 import json
@@ -993,8 +992,15 @@ def _cell(v) -> str:
 
 
 def write_tables(sweep: Sweep, records: list[RunRecord]) -> tuple[Path, Path, Path]:
-    """Write the results table as CSV and HDF5 and the numeric surrogate CSV (all atomically)."""
+    """Write the results table as CSV and HDF5 and the numeric surrogate CSV (all atomically).
+
+    The HDF5 table follows :mod:`railwear.hdf5` (``kind = "sweep"``): root attributes sweep,
+    source, base_case, n_runs, n_complete; string datasets ``sweep_toml``, ``columns`` (table
+    order), ``inputs``, ``outputs``; the scale ``run`` (run ids) and one dataset per column in
+    ``table/`` (float, or string), each attached to ``run``."""
     import h5py
+
+    from railwear import hdf5 as rh5
 
     csv_path, h5_path, sur_path = sweep.table_paths()
     rows = [r.row(sweep) for r in records]
@@ -1021,34 +1027,35 @@ def write_tables(sweep: Sweep, records: list[RunRecord]) -> tuple[Path, Path, Pa
     with atomic_output(sur_path) as tmp:
         tmp.write_text(buf.getvalue(), encoding="utf-8")
     with atomic_output(h5_path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with rh5.create(tmp, "sweep") as f:
             f.attrs["sweep"] = sweep.name
             f.attrs["source"] = sweep.source
             f.attrs["base_case"] = str(sweep.base_case)
-            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-            f.attrs["columns"] = ",".join(columns)
-            f.attrs["inputs"] = ",".join(sweep.columns)
-            f.attrs["outputs"] = ",".join(sweep.outputs)
             f.attrs["n_runs"] = len(rows)
             f.attrs["n_complete"] = sum(r["status"] == "complete" for r in rows)
-            f.create_dataset("sweep_toml", data=sweep.text)
-            g = f.create_group("table")
+            f.create_dataset("sweep_toml", data=sweep.text, dtype=rh5.STR)
+            for key, names in (("columns", columns), ("inputs", sweep.columns), ("outputs", sweep.outputs)):
+                f.create_dataset(key, data=np.asarray(list(names), dtype=object), dtype=rh5.STR)
+            run = rh5.scale(f, "run", [str(r["run_id"]) for r in rows])
+            g = f.create_group("table", track_order=True)
             for c in columns:
                 vals = [r[c] for r in rows]
                 if vals and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-                    g.create_dataset(c, data=np.asarray(vals, dtype=float))
+                    d = g.create_dataset(c, data=np.asarray(vals, dtype=float))
                 else:
-                    g.create_dataset(c, data=np.asarray([_cell(v) for v in vals], dtype=object),
-                                     dtype=h5py.string_dtype())
+                    d = g.create_dataset(c, data=np.asarray([_cell(v) for v in vals], dtype=object),
+                                         dtype=h5py.string_dtype())
+                rh5.attach(d, run)
     return csv_path, h5_path, sur_path
 
 
 def read_table_h5(path) -> dict:
-    """The HDF5 results table as ``{column: list}`` (column order kept)."""
-    import h5py
+    """The HDF5 results table as ``{column: list}`` (column order kept); refuses files that are
+    not railwear sweep tables or are newer than this railwear reads."""
+    from railwear import hdf5 as rh5
 
-    with h5py.File(path, "r") as f:
-        cols = str(f.attrs["columns"]).split(",")
+    with rh5.open_file(path, kind="sweep") as f:
+        cols = rh5.strings(f["columns"])
         out = {}
         for c in cols:
             d = f["table"][c]

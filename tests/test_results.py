@@ -2,6 +2,7 @@
 failed runs that keep their histories, refusal of foreign and newer files, dimension scales."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -274,3 +275,60 @@ def test_mapping_round_trip(tmp_path):
     assert back["speeds_kmh"].tolist() == [5.0, 10.0] and math.isnan(back["with_gap"][1])
     assert back["names"] == ["a", "b"] and back["shims"] == {"front_mm": 2.0, "rear_mm": 0.0}
     assert math.isnan(back["nan"])
+
+
+# ----------------------------------------------------------------------------------------------
+# the same convention in the sweep table and the check file (writers fed directly: no runs)
+# ----------------------------------------------------------------------------------------------
+def test_sweep_table_convention(tmp_path):
+    from railwear.cases.sweep import RunRecord, expand, load_sweep, read_table_h5, write_tables
+
+    sw = load_sweep(ROOT / "cases" / "sweeps" / "demo_3x2.toml")
+    sw = dataclasses.replace(sw, folder=tmp_path)
+    specs = expand(sw)[:3]
+    recs = [RunRecord(sp, "complete" if i != 1 else "failed", "" if i != 1 else "DerailmentError: x",
+                      {f: (float(i + 1) if i != 1 else math.nan) for f in sw.outputs}, 1.5 * i, f"r{i}.h5")
+            for i, sp in enumerate(specs)]
+    _, h5_path, _ = write_tables(sw, recs)
+    with rh5.open_file(h5_path, kind="sweep") as f:
+        assert rh5.strings(f["run"]) == [sp.run_id for sp in specs]
+        cols = rh5.strings(f["columns"])
+        assert cols[:2] == ["run_id", "case"] and rh5.strings(f["outputs"]) == list(sw.outputs)
+        for c in cols:
+            assert f["table"][c].dims[0][0].name == "/run", c
+        assert rh5.text(f["sweep_toml"]) == sw.text and "base_case" in sw.text
+    t = read_table_h5(h5_path)
+    assert t["status"] == ["complete", "failed", "complete"] and t["reason"][1] == "DerailmentError: x"
+    out0 = sw.outputs[0]
+    assert t[out0][0] == 1.0 and math.isnan(t[out0][1])
+    with pytest.raises(ResultFileError, match="a railwear 'sweep' file, expected run"):
+        railwear.open_result(h5_path)
+
+
+def test_check_file_convention(tmp_path):
+    from railwear.cases.checks import CheckResult, read_hdf5, write_hdf5
+
+    case = load_case(ROOT / "cases" / "cases" / "check_s1002.toml")
+    s = np.linspace(0.0, 100.0, 11)
+    twist = CheckResult("twist", {"profile": "S1002", "max_y_over_q": 0.42, "shims_used": "standard",
+                                  "shims_standard": {"1_mm": 2.0}, "message": None},
+                        True, 3.0, {"s": s, "wheel_lift": np.zeros((11, 8)), "Q": np.ones((11, 8))},
+                        ["note one"])
+    lin = CheckResult("linear", {"speeds_kmh": [5.0, 10.0], "critical_speed_kmh": None,
+                                 "friction": {"detection": "unstable at all speeds"}},
+                      None, 1.0, {"speed": np.array([5.0, 10.0]) / 3.6, "damping_ratio": np.array([-0.1, -0.2])})
+    p = tmp_path / "c_check.h5"
+    write_hdf5(p, case, [twist, lin])
+    with h5py.File(p, "r") as f:
+        assert f.attrs["kind"] == "check" and f.attrs["created"].endswith("+00:00")
+        assert "values_json" not in f["twist"].attrs
+        assert f["twist/Q"].dims[0][0].name == "/twist/s"
+        assert f["linear/damping_ratio"].dims[0][0].name == "/linear/speed"
+    back = read_hdf5(p)
+    assert back["case_name"] == case.name
+    assert back["twist"]["passed"] is True and back["twist"]["verdict"] == "pass"
+    assert back["twist"]["values"]["max_y_over_q"] == 0.42 and back["twist"]["values"]["message"] is None
+    assert back["twist"]["values"]["shims_standard"] == {"1_mm": 2.0} and back["twist"]["notes"] == ["note one"]
+    assert back["linear"]["passed"] is None and back["linear"]["verdict"] == "none"
+    assert back["linear"]["values"]["friction"]["detection"] == "unstable at all speeds"
+    np.testing.assert_array_equal(back["linear"]["series"]["damping_ratio"], [-0.1, -0.2])
