@@ -455,8 +455,49 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
     _check_design(sweep)
     from railwear.cases.config import load_case
 
-    load_case(base)  # a broken base case is reported now (ConfigError), not once per run
+    base_case = load_case(base)  # a broken base case is reported now (ConfigError), not once per run
+    _check_runs(sweep, base_case)
     return sweep
+
+
+def _check_runs(sweep: Sweep, base_case) -> None:
+    """Refuse, before anything runs (also at ``--dry-run``): an empty design, a run that repeats
+    another (it would simulate the same case twice and write duplicate rows), and a run whose
+    values the case schema rejects (a string for a number, a value outside a field's range)."""
+    from railwear.cases.config import ConfigError
+
+    rows = design_points(sweep)
+    src = sweep.source
+    if not rows:
+        raise SweepError(src, "design", "the design has no runs (empty points or values)")
+    seen: dict[tuple, int] = {}
+    names = [p.path for p in sweep.parameters]
+    for j, row in enumerate(rows):
+        key = tuple((type(v).__name__ if isinstance(v, str) else "num", v) for v in row)
+        if key in seen:
+            shown = ", ".join(f"{n} = {v!r}" for n, v in zip(names, row))
+            raise SweepError(src, "design", f"run {j + 1} repeats run {seen[key] + 1} ({shown}): "
+                                            f"remove the duplicate point or value")
+        seen[key] = j
+    for j, row in enumerate(rows):
+        overrides = {**sweep.overrides, **{p.path: v for p, v in zip(sweep.parameters, row)}}
+        try:
+            base_case.with_overrides(overrides)
+        except ConfigError as exc:
+            raise SweepError(src, _param_key(sweep, exc.key, j), f"run {j + 1}: {exc.reason}") from None
+
+
+def _param_key(sweep: Sweep, case_key: str, run: int) -> str:
+    """The sweep-file key that set the case key ``case_key`` in run ``run`` (0-based)."""
+    for i, p in enumerate(sweep.parameters):
+        if case_key == p.path or case_key.startswith(p.path + "."):
+            if sweep.design.points is not None:
+                return f"design.points[{run}][{i}]"
+            return f"parameters[{i}].{'values' if p.values is not None else 'bounds'}"
+    for k in sweep.overrides:
+        if case_key == k or case_key.startswith(k + "."):
+            return f"overrides.{k}"
+    return f"(case {case_key})"
 
 
 def _flatten(table: dict, prefix: str = "") -> dict:

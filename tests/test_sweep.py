@@ -312,3 +312,30 @@ def test_dask_local_cluster_matches_serial(serial_run, tmp_path):
     assert res.mode == "local-cluster" and res.n_workers == 2
     assert _comparable(res.rows()) == _comparable(res_serial.rows())
     assert all(Path(r.result_file).parent == sw.folder_abs() for r in res.records)
+
+
+@pytest.mark.parametrize("body, key, words", [
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0, 1.0]\n[design]\nkind = "list"', "design",
+     "run 2 repeats run 1"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [0.9, 1.1]\n[design]\nkind = "list"\npoints = [[1.0], [1.0]]',
+     "design", "run 2 repeats run 1"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [0.9, 1.1]\n[design]\nkind = "list"\npoints = []', "design",
+     "no runs"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = ["big"]\n[design]\nkind = "list"', "parameters[0].values",
+     "valid number"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [0.5, 1.1]\n[design]\nkind = "lhs"\ncount = 5',
+     "parameters[0].bounds", "greater than or equal to 0.9"),
+    ('[[parameters]]\npath = "vehicle.k_outer_kN_per_m"\nbounds = [-100, 500]\n[design]\nkind = "lhs"\ncount = 5',
+     "parameters[0].bounds", "greater than or equal to 100"),
+    ('[[parameters]]\npath = "wheel.a"\nbounds = [0.95, 1.05]\n[design]\nkind = "list"\npoints = [[1.0], ["x"]]',
+     "design.points[1][0]", "valid number"),
+])
+def test_sweep_design_checked_before_running(tmp_path, body, key, words):
+    """Duplicate or empty designs and values the case schema rejects are refused at load time
+    (so also by --dry-run), naming the sweep-file key."""
+    p = _sweep(tmp_path, body)
+    with pytest.raises(SweepError) as err:
+        load_sweep(p)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(f"{p}: {key}: "), msg
+    assert words in msg
