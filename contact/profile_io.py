@@ -43,34 +43,91 @@ def _number(text: str, path: str, lineno: int, what: str) -> float:
 
 
 def _segments_intersect(y: np.ndarray, z: np.ndarray) -> tuple[int, int] | None:
-    """First pair (i, j) of non-adjacent polyline segments that cross, or None (O(n²), vectorised)."""
+    """First pair (i, j), i < j − 1, of polyline segments that cross, or None.
+
+    A polyline whose y is strictly monotonic cannot cross itself (O(n) exit). Otherwise only the
+    pairs whose y-intervals overlap are tested: the segments sorted by their lower y end, each one's
+    candidates found by binary search (O(n log n + overlapping pairs); a measured profile that
+    turns back in y at the flange has few of them).
+    """
     n = y.size - 1
-    if n < 3:
+    d = np.diff(y)
+    if n < 3 or np.all(d > 0) or np.all(d < 0):
         return None
-    p = np.stack([y[:-1], z[:-1]], 1)
-    r = np.stack([np.diff(y), np.diff(z)], 1)
-    # bounding-box prefilter in chunks to bound memory
-    for i0 in range(0, n, 512):
-        pi, ri = p[i0:i0 + 512, None, :], r[i0:i0 + 512, None, :]
-        qj, sj = p[None, :, :], r[None, :, :]
-        denom = ri[..., 0] * sj[..., 1] - ri[..., 1] * sj[..., 0]
-        qp = qj - pi
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (qp[..., 0] * sj[..., 1] - qp[..., 1] * sj[..., 0]) / denom
-            u = (qp[..., 0] * ri[..., 1] - qp[..., 1] * ri[..., 0]) / denom
-        ii = np.arange(i0, min(i0 + 512, n))[:, None]
-        jj = np.arange(n)[None, :]
-        hit = (denom != 0) & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12) & (jj > ii + 1)
-        if hit.any():
-            a, b = np.argwhere(hit)[0]
-            return int(a + i0), int(b)
-    return None
+    lo, hi = np.minimum(y[:-1], y[1:]), np.maximum(y[:-1], y[1:])
+    order = np.argsort(lo, kind="stable")
+    lo_sorted = lo[order]
+    stop = np.searchsorted(lo_sorted, hi[order], side="right")   # candidates order[k+1 : stop[k]]
+    count = np.maximum(stop - np.arange(n) - 1, 0)
+    best = None
+    k0 = 0
+    while k0 < n:                      # bounded memory: ~2M candidate pairs per block
+        k1 = k0 + 1
+        acc = count[k0]
+        while k1 < n and acc + count[k1] <= 2_000_000:
+            acc += count[k1]
+            k1 += 1
+        ks = np.repeat(np.arange(k0, k1), count[k0:k1])
+        if ks.size:
+            offs = np.arange(ks.size) - np.repeat(np.cumsum(count[k0:k1]) - count[k0:k1], count[k0:k1])
+            a, b = order[ks], order[ks + 1 + offs]
+            i, j = np.minimum(a, b), np.maximum(a, b)
+            keep = j > i + 1
+            i, j = i[keep], j[keep]
+            pi = np.stack([y[i], z[i]], 1)
+            ri = np.stack([y[i + 1] - y[i], z[i + 1] - z[i]], 1)
+            qj = np.stack([y[j], z[j]], 1)
+            sj = np.stack([y[j + 1] - y[j], z[j + 1] - z[j]], 1)
+            denom = ri[:, 0] * sj[:, 1] - ri[:, 1] * sj[:, 0]
+            qp = qj - pi
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (qp[:, 0] * sj[:, 1] - qp[:, 1] * sj[:, 0]) / denom
+                u = (qp[:, 0] * ri[:, 1] - qp[:, 1] * ri[:, 0]) / denom
+            hit = (denom != 0) & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12)
+            if hit.any():
+                pairs = sorted(zip(i[hit].tolist(), j[hit].tolist()))
+                best = pairs[0] if best is None else min(best, pairs[0])
+        k0 = k1
+    return best
+
+
+#: most points a profile file may hold (measured profiles have 10³–10⁴; resample finer ones)
+MAX_POINTS = 20_000
+#: plausible extent of a profile [m]: (least, largest lateral width), largest height span
+WHEEL_WIDTH = (0.040, 0.250)      # S1002: ~135 mm from flange back to field-side chamfer
+WHEEL_HEIGHT_MAX = 0.060          # radius offset span: flange height (≤ ~36 mm) + tread fall
+RAIL_WIDTH = (0.020, 0.250)       # 60E1 head: 72 mm
+RAIL_HEIGHT_MAX = 0.200           # head only, or head and web (60E1 is 172 mm high)
+
+
+def check_plausible(y: np.ndarray, z: np.ndarray, kind: str, path: str, lines: np.ndarray | None = None,
+                    unit_hint: str = "") -> None:
+    """Refuse a profile (SI: ``y``, ``z`` [m]) whose size no wheel or rail has: a unit mistake
+    (mm read as m or the reverse) or a spike. ``unit_hint`` ends the unit message (how the file's
+    unit is set)."""
+    (w_lo, w_hi), h_max = (WHEEL_WIDTH, WHEEL_HEIGHT_MAX) if kind == "wheel" else (RAIL_WIDTH, RAIL_HEIGHT_MAX)
+    width = float(y.max() - y.min())
+    if not w_lo <= width <= w_hi:
+        guess = ("the data look like mm read as metres" if w_lo <= width / 1000 <= w_hi else
+                 "the data look like metres read as mm" if w_lo <= width * 1000 <= w_hi else
+                 "wrong unit or wrong columns?")
+        raise ProfileError(f"the {kind} profile is {width / MM:.6g} mm wide, a {kind} is "
+                           f"{w_lo / MM:g}–{w_hi / MM:g} mm: {guess}{unit_hint}", path)
+    span = float(z.max() - z.min())
+    if span > h_max:
+        k = int(np.argmax(np.abs(z - np.median(z))))
+        where = int(lines[k]) if lines is not None else None
+        raise ProfileError(f"the {kind} profile spans {span / MM:.6g} mm in height (at most {h_max / MM:g} mm "
+                           f"for a {kind}): a spike or a unit mistake at y = {y[k] / MM:.6g} mm", path, where)
 
 
 def _finish(y: np.ndarray, z: np.ndarray, lines: np.ndarray, path: str):
     """Validate transformed points (count, self-intersection, monotonic y); return ascending y."""
     if y.size < MIN_POINTS:
         raise ProfileError(f"only {y.size} profile points, at least {MIN_POINTS} are needed", path)
+    if y.size > MAX_POINTS:
+        raise ProfileError(f"{y.size} profile points, at most {MAX_POINTS} are read: resample the profile "
+                           f"(e.g. every 0.05 mm)", path)
     cross = _segments_intersect(y, z)
     if cross is not None:
         i, j = cross
@@ -85,7 +142,7 @@ def _finish(y: np.ndarray, z: np.ndarray, lines: np.ndarray, path: str):
         k = int(np.argmax(sign * d <= 0))
         raise ProfileError(f"y is not monotonic (after the file's own transformations) at "
                            f"y = {y[k + 1]:.6g}", path, int(lines[k + 1]))
-    return y, z
+    return y, z, lines
 
 
 def read_simpack(path, kind: str | None = None) -> WheelProfile | RailProfile:
@@ -169,8 +226,9 @@ def read_simpack(path, kind: str | None = None) -> WheelProfile | RailProfile:
     f = options["units.len.f"]
     if not f > 0:
         raise ProfileError(f"units.len.f = {f:g} must be positive", path)
-    y, z = _finish(y, z, lines, path)
+    y, z, lines = _finish(y, z, lines, path)
     y, z = y / f, z / f
+    check_plausible(y, z, kind, path, lines, f" (units.len.f = {f:g} user units per metre; 1000 = mm)")
     name = Path(path).stem
     if kind == "wheel":
         return WheelProfile(y, z, name, path)
@@ -206,7 +264,8 @@ def read_csv(path, kind: str) -> WheelProfile | RailProfile:
     if not rows:
         raise ProfileError("no profile points", path)
     pts = np.array(rows)
-    y, z = _finish(pts[:, 0], pts[:, 1], np.array(row_lines), path)
+    y, z, lines = _finish(pts[:, 0], pts[:, 1], np.array(row_lines), path)
+    check_plausible(y * MM, z * MM, kind, path, lines, " (CSV profiles are in mm)")
     if kind == "wheel":
         return WheelProfile(y * MM, z * MM, Path(path).stem, path)
     return RailProfile(y * MM, z * MM, Path(path).stem, 0.0, path, note="inclination as built into the file")
@@ -232,6 +291,9 @@ def _atomic_write(path, text: str):
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)     # mkstemp creates 0600; a written profile is an ordinary file
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -132,3 +132,129 @@ def test_missing_file_and_wrong_kind(tmp_path, reference_dir):
         load_profile(tmp_path / "nope.prw", "wheel")
     with pytest.raises(ProfileError, match="rail profile, a wheel profile was expected"):
         load_profile(reference_dir / "profiles" / "MBench_UIC60_v3.prr", "wheel")
+
+
+# ---------------------------------------------------------------------------------------------
+# plausible size and units, point limit, fast self-intersection check (issue 18, defect 6)
+# ---------------------------------------------------------------------------------------------
+def _s1002_rows(scale=1.0, spike_at=None):
+    w = s1002(spacing=0.5 * MM)
+    y, z = w.y / MM * scale, w.dr / MM * scale
+    if spike_at is not None:
+        z = z.copy()
+        z[spike_at] += 500.0
+    return list(zip(y, z))
+
+
+def _with_units(tmp_path, rows, f):
+    path = _simpack(tmp_path, rows)
+    path.write_text(path.read_text().replace("units.len.f = 1000", f"units.len.f = {f}"))
+    return path
+
+
+def test_mm_data_declared_metres_is_refused_fast(tmp_path):
+    """units.len.f = 1 with data in mm once hung the contact-table sweep (> 150 s)."""
+    import time
+
+    path = _with_units(tmp_path, _s1002_rows(), 1)
+    t0 = time.perf_counter()
+    with pytest.raises(ProfileError, match="mm read as metres") as err:
+        read_simpack(path)
+    assert time.perf_counter() - t0 < 2.0
+    assert str(path) in str(err.value) and "units.len.f = 1 " in str(err.value)
+
+
+def test_metre_data_is_refused_naming_the_unit(tmp_path):
+    path = _simpack(tmp_path, _s1002_rows(scale=1e-3))
+    with pytest.raises(ProfileError, match="metres read as mm"):
+        read_simpack(path)
+    csv = tmp_path / "m.csv"
+    csv.write_text("".join(f"{y / 1000},{z / 1000}\n" for y, z in _s1002_rows()))
+    with pytest.raises(ProfileError, match=r"metres read as mm \(CSV profiles are in mm\)"):
+        read_csv(csv, "wheel")
+
+
+def test_spike_is_refused_naming_its_line(tmp_path):
+    rows = _s1002_rows(spike_at=100)
+    path = _simpack(tmp_path, rows)
+    with pytest.raises(ProfileError, match="spans .* mm in height.*spike") as err:
+        read_simpack(path)
+    spike_line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if t.strip().startswith(f"{rows[100][0]} "))
+    assert err.value.line == spike_line
+
+
+def test_real_profiles_are_plausible(reference_dir):
+    for name, kind in (("MBench_S1002_v3.prw", "wheel"), ("MBench_UIC60_v3.prr", "rail")):
+        load_profile(reference_dir / "profiles" / name, kind)
+
+
+def test_point_limit(tmp_path):
+    from railwear.contact.profile_io import MAX_POINTS
+
+    y = np.linspace(-60, 60, MAX_POINTS + 1)
+    path = tmp_path / "big.csv"
+    path.write_text("".join(f"{a:.6f},{0.001 * a * a:.6f}\n" for a in y))
+    with pytest.raises(ProfileError, match=f"at most {MAX_POINTS}"):
+        read_csv(path, "wheel")
+
+
+def test_self_intersection_check_is_fast_on_large_profiles():
+    """A profile that turns back in y (a vertical flange back measured with scatter) of MAX_POINTS
+    points is checked in well under a second (the O(n²) check took 51 s for 40 k points)."""
+    import time
+
+    from railwear.contact.profile_io import MAX_POINTS, _segments_intersect
+
+    y = np.linspace(-0.07, 0.07, MAX_POINTS)
+    z = 0.001 * np.sin(40 * y)
+    y[100:110] = y[100] - 1e-6 * np.arange(10)   # a small turn-back, no crossing
+    t0 = time.perf_counter()
+    assert _segments_intersect(y, z) is None
+    assert time.perf_counter() - t0 < 1.0
+
+
+def _brute_intersect(y, z):
+    n = y.size - 1
+    for i in range(n):
+        for j in range(i + 2, n):
+            r = (y[i + 1] - y[i], z[i + 1] - z[i])
+            s_ = (y[j + 1] - y[j], z[j + 1] - z[j])
+            den = r[0] * s_[1] - r[1] * s_[0]
+            if den == 0:
+                continue
+            q = (y[j] - y[i], z[j] - z[i])
+            t = (q[0] * s_[1] - q[1] * s_[0]) / den
+            u = (q[0] * r[1] - q[1] * r[0]) / den
+            if 1e-12 < t < 1 - 1e-12 and 1e-12 < u < 1 - 1e-12:
+                return True
+    return False
+
+
+def test_self_intersection_matches_brute_force():
+    """Property: the sorted-interval check finds a crossing exactly when the all-pairs check does."""
+    from hypothesis import given, settings, strategies as st
+
+    from railwear.contact.profile_io import _segments_intersect
+
+    @settings(max_examples=300, deadline=None)
+    @given(st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=4, max_size=25))
+    def check(pts):
+        y = np.array([p[0] for p in pts], float) + 1e-3 * np.arange(len(pts))
+        z = np.array([p[1] for p in pts], float)
+        assert (_segments_intersect(y, z) is not None) == _brute_intersect(y, z)
+
+    check()
+
+
+def test_written_profiles_have_normal_permissions(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        write_csv(s1002(spacing=0.5 * MM), tmp_path / "w.csv")
+        write_simpack(s1002(spacing=0.5 * MM), tmp_path / "w.prw")
+    finally:
+        os.umask(old)
+    for name in ("w.csv", "w.prw"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644
