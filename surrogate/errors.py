@@ -16,3 +16,8 @@ class SurrogateError(ValueError):
     def __init__(self, message: str) -> None:
         # keep the message on one line whatever the caller passed in
         super().__init__(" ".join(str(message).split()))
+
+
+class SurrogateWarning(UserWarning):
+    """The fit or a prediction is legal but not to be trusted as it stands: a constant output (no
+    optimum exists), or prediction points outside the training data's box (extrapolation)."""

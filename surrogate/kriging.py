@@ -37,6 +37,7 @@ Options follow SMT's declared-options style (name, default, allowed values, type
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,7 +45,7 @@ import numpy as np
 from scipy import linalg
 
 from .design import bounds_from_data, check_bounds, to_unit
-from .errors import SurrogateError
+from .errors import SurrogateError, SurrogateWarning
 
 
 @dataclass(frozen=True)
@@ -211,6 +212,7 @@ class KrigingSurrogate:
         self.y: np.ndarray | None = None
         self.input_names: list[str] = []
         self.output_name: str = "y"
+        self.constant_output = False     #: all training outputs equal: a flat surrogate, no optimum
 
     # -------------------------------------------------------------------------------- fitting
     @classmethod
@@ -255,11 +257,19 @@ class KrigingSurrogate:
                  theta_bounds=list(o["theta_bounds"]), nugget=o["nugget"], n_start=o["n_start"],
                  hyper_opt=o["hyper_opt"], seed=o["seed"], print_global=False)
         sm.set_training_values(to_unit(X, b), y)
+        constant = bool(np.ptp(y) <= 1e-12 * max(1.0, float(np.max(np.abs(y)))))
+        if constant:
+            warnings.warn(f"output '{output_name}' is constant ({y[0]:g}) over all {n} samples: the "
+                          f"surrogate is flat and has no optimum", SurrogateWarning, stacklevel=2)
         try:
-            sm.train()
+            with warnings.catch_warnings(), np.errstate(divide="ignore", invalid="ignore"):
+                if constant:   # σ² = 0: SMT's likelihood takes log10(0); the flat fit itself is exact
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                sm.train()
         except (np.linalg.LinAlgError, linalg.LinAlgError, FloatingPointError) as exc:
             raise SurrogateError(f"Kriging fit failed: {exc}") from exc
         self._sm, self.bounds, self.X, self.y = sm, b, X, y
+        self.constant_output = constant
         self.input_names, self.output_name = names, output_name
         return self
 
@@ -311,6 +321,7 @@ class KrigingSurrogate:
         return {
             "inputs": list(self.input_names), "output": self.output_name,
             "n_samples": self.n_samples, "bounds": self.bounds.tolist(),
+            "constant_output": self.constant_output,
             "theta": self.theta.tolist(), "sigma2": self.sigma2, "beta": self.beta.tolist(),
             "options": {"poly": self.options["poly"], "corr": self.options["corr"],
                         "theta0": self.options["theta0"].tolist(),
@@ -334,6 +345,16 @@ class KrigingSurrogate:
         if not np.all(np.isfinite(p)):
             raise SurrogateError("prediction points contain NaN or infinite values")
         return to_unit(p, self.bounds)
+
+    def outside_training_box(self, x, rel_tol: float = 1e-9) -> np.ndarray:
+        """(m,) bool: point lies outside the bounding box of the training inputs (the prediction
+        there is an extrapolation that tends to the trend β̂, with an MSE that grows to σ̂²)."""
+        self._need_fit()
+        self._points(x)   # validates
+        p = np.atleast_2d(np.asarray(x, dtype=float))
+        lo, hi = self.X.min(axis=0), self.X.max(axis=0)
+        tol = rel_tol * np.maximum(hi - lo, 1e-300)
+        return np.any((p < lo - tol) | (p > hi + tol), axis=1)
 
     def predict(self, x) -> np.ndarray:
         """Predicted output ŷ(x) (Eq. 13) at points ``x`` (m, d) [output units], shape (m,)."""

@@ -359,6 +359,9 @@ def surrogate_minimum(surrogate, method: str = "multistart", bounds=None, seed: 
                       **kwargs) -> Optimum:
     """Minimum of a fitted surrogate's prediction within ``bounds`` (default: its own bounds)."""
     b = surrogate.bounds if bounds is None else check_bounds(bounds)
+    if getattr(surrogate, "constant_output", False):
+        raise SurrogateError(f"output '{surrogate.output_name}' is constant over the training samples: "
+                             f"every point is a minimum, there is no optimum to report")
     if b.shape[0] != surrogate.n_inputs:
         raise SurrogateError(f"bounds for {b.shape[0]} inputs, surrogate has {surrogate.n_inputs}")
     return minimise(surrogate.predict, b, method=method, seed=seed, **kwargs)

@@ -88,8 +88,18 @@ def read_table(path: str | Path) -> ResultsTable:
     """
     path = Path(path)
     source = str(path)
-    with path.open(newline="", encoding="utf-8") as fh:
-        raw = [(i + 1, line) for i, line in enumerate(fh)]
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            raw = [(i + 1, line) for i, line in enumerate(fh)]
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[:exc.start].count(b"\n") + 1
+        raise SurrogateError(f"{source}: line {line}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                             f"at offset {exc.start}): is it a CSV table?") from None
+    except IsADirectoryError:
+        raise SurrogateError(f"{source}: is a folder, not a CSV table") from None
+    if any("\x00" in line for _, line in raw):
+        bad = next(n for n, line in raw if "\x00" in line)
+        raise SurrogateError(f"{source}: line {bad}: NUL bytes: a binary file, not a CSV table")
     body = [(n, line) for n, line in raw if line.strip() and not line.lstrip().startswith("#")]
     if not body:
         raise SurrogateError(f"{source}: no header line (file is empty or only comments)")

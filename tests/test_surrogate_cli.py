@@ -11,6 +11,7 @@ import pytest
 from conftest import PROJECT_ROOT, require_reference
 
 from railwear.cases.cli import main
+from railwear.surrogate import KrigingSurrogate, SurrogateError
 
 KEYS = {"theta", "loo_rmse", "predictions", "optimum", "infill"}
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -196,3 +197,58 @@ def test_cli_constraint_column_not_finite(two_output_table, capsys):
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(two_output_table) in err
     assert "column 'critical_speed_kmh', row 5: missing value (NaN)" in err
+
+
+def _table(path, text):
+    path.write_text(text) if isinstance(text, str) else path.write_bytes(text)
+    return path
+
+
+def test_constant_output_and_extrapolation_are_flagged(tmp_path, capsys):
+    """A constant output warns (no numpy warning leaks), reports no optimum; a prediction point
+    outside the training box is flagged per row in the JSON (issue 18, defect 8)."""
+    rng = np.random.default_rng(2)
+    X = rng.random((10, 2)) * [0.11, 500] + [0.94, 298]
+    t = _table(tmp_path / "const.csv", "a,k,w\n" + "".join(f"{a},{k},2.5\n" for a, k in X))
+    pts = _table(tmp_path / "pts.csv", f"a,k\n{X[0, 0]},{X[0, 1]}\n3.0,5000\n")
+    out = tmp_path / "o.json"
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)   # log10(0) of SMT's likelihood must not leak
+        rc = main(["surrogate", str(t), "--inputs", "a,k", "--output", "w", "--optimum",
+                   "--predict", str(pts), "--json", str(out)])
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "constant" in err and "outside the training box" in err
+    doc = json.loads(out.read_text())
+    assert doc["constant_output"] is True and doc["optimum"] is None
+    assert [p["outside_training_box"] for p in doc["predictions"]] == [False, True]
+    assert len(doc["warnings"]) == 2
+
+
+def test_library_constant_output_has_no_optimum():
+    from railwear.surrogate import surrogate_minimum
+    from railwear.surrogate.errors import SurrogateWarning
+
+    X = np.random.default_rng(1).random((8, 2))
+    with pytest.warns(SurrogateWarning, match="constant"):
+        sm = KrigingSurrogate().fit(X, np.full(8, 3.0))
+    assert sm.constant_output and sm.predict([[0.5, 0.5]])[0] == pytest.approx(3.0)
+    with pytest.raises(SurrogateError, match="no optimum"):
+        surrogate_minimum(sm)
+    sm2 = KrigingSurrogate().fit(X, X[:, 0] + X[:, 1] ** 2)
+    assert not sm2.constant_output
+    assert sm2.outside_training_box([[0.5, 0.5], [2.0, 0.5], [0.5, -1.0]]).tolist() == [False, True, True]
+
+
+@pytest.mark.parametrize("content, words", [
+    (bytes(range(256)) * 4, "not UTF-8 text"),
+    (b"a,w\n1,\x002\n", "NUL bytes"),
+])
+def test_binary_table_is_one_line_error(tmp_path, capsys, content, words):
+    t = _table(tmp_path / "bin.csv", content)
+    rc = main(["surrogate", str(t), "--inputs", "a", "--output", "w"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and words in err and str(t) in err and "Traceback" not in err

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -157,7 +158,7 @@ def _write_atomic(path: Path, text: str) -> None:
 
 def _row(names, x, **extra) -> dict:
     row = {n: float(v) for n, v in zip(names, x)}
-    row.update({k: (None if v is None else float(v)) for k, v in extra.items()})
+    row.update({k: (None if v is None else v if isinstance(v, bool) else float(v)) for k, v in extra.items()})
     return row
 
 
@@ -192,8 +193,18 @@ def run(args: argparse.Namespace) -> int:
     if args.observed and not args.predict:
         raise SurrogateError("--observed needs --predict POINTS.csv")
     con, con_col, sm_g = _constraint_model(table, args, in_names, out_name)
-    sm = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed).fit(
-        X, y, bounds=args.bounds, input_names=in_names, output_name=out_name)
+    import warnings
+
+    from railwear.surrogate.errors import SurrogateWarning
+
+    notes: list[str] = []      # warnings for the user: printed on stderr and listed in the JSON
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SurrogateWarning)
+        sm = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed).fit(
+            X, y, bounds=args.bounds, input_names=in_names, output_name=out_name)
+    notes += [str(w.message) for w in caught if issubclass(w.category, SurrogateWarning)]
+    for n_ in notes:
+        print(f"warning: {n_}", file=sys.stderr)
     info = sm.summary()
     print(f"railwear surrogate: {table.name}: {sm.n_samples} samples, inputs "
           f"{', '.join(in_names)} -> output {out_name}")
@@ -222,13 +233,19 @@ def run(args: argparse.Namespace) -> int:
         ptable = read_table(args.predict)
         P, _, obs = point_arrays(ptable, args.inputs, args.observed)
         pred, mse = sm.predict_with_mse(P)
+        outside = sm.outside_training_box(P)
+        if outside.any():
+            notes.append(f"{int(outside.sum())} of {len(P)} prediction points lie outside the training "
+                         f"box: extrapolated (the prediction tends to the trend, its rmse to sigma)")
+            print(f"warning: {notes[-1]}", file=sys.stderr)
         print(f"  predictions at {ptable.name}:")
         head = "    " + "  ".join(f"{n:>16s}" for n in in_names) + f"  {'value':>12s}  {'rmse':>10s}"
         if obs is not None:
             head += f"  {'observed':>10s}  {'error_%':>8s}"
         print(head)
         for i in range(len(P)):
-            extra = {"value": pred[i], "mse": mse[i], "rmse": np.sqrt(mse[i])}
+            extra = {"value": pred[i], "mse": mse[i], "rmse": np.sqrt(mse[i]),
+                     "outside_training_box": bool(outside[i])}
             line = ("    " + "  ".join(f"{v:16.6g}" for v in P[i])
                     + f"  {pred[i]:12.6g}  {np.sqrt(mse[i]):10.3g}")
             if obs is not None:
@@ -240,7 +257,9 @@ def run(args: argparse.Namespace) -> int:
 
     optimum = None
     opt = None
-    if args.optimum:
+    if args.optimum and sm.constant_output:
+        print("  optimum: none (the output is constant)")
+    elif args.optimum:
         opt = surrogate_minimum(sm, method=args.optimiser, seed=args.seed)
         optimum = _row(in_names, opt.x, value=opt.value, rmse=float(sm.rmse(opt.x[None])[0]))
         print(f"  optimum ({opt.method}): " + ", ".join(
@@ -248,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
 
     constrained = None
     copt = None
-    if args.optimum and sm_g is not None:
+    if opt is not None and sm_g is not None:
         copt = constrained_minimum(sm.predict, sm_g.predict, sm.bounds, g_min=con.g_min,
                                    g_max=con.g_max, seed=args.seed, name=con_col)
         g_opt = float(sm_g.predict(opt.x[None])[0])
@@ -298,6 +317,8 @@ def run(args: argparse.Namespace) -> int:
         doc = {
             "theta": sm.theta.tolist(),
             "loo_rmse": loo.rmse,
+            "constant_output": sm.constant_output,
+            "warnings": notes,
             "predictions": predictions,
             "optimum": optimum,
             "infill": [_row(in_names, p_) for p_ in infill_pts],
