@@ -899,9 +899,21 @@ def _fmt_value(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+_UNION_TAGS = ("int", "float", "bool", "str")
+
+
 def _first_error(exc: ValidationError) -> tuple[str, str]:
-    err = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    err = errors[0]
     loc = tuple(err.get("loc", ()))
+    if loc and loc[-1] in _UNION_TAGS:
+        # an ``int | float`` field reports one error per member, tagged in the location: report the
+        # number's (float's) error, at the field's own key (``wheel_diameter = nan`` is "not finite",
+        # not "must be a valid integer")
+        siblings = [e for e in errors if tuple(e.get("loc", ()))[:-1] == loc[:-1]]
+        err = next((e for e in siblings if e["loc"][-1] == "float"), err)
+        loc = loc[:-1]
+        err = {**err, "loc": loc}
     typ = err.get("type", "")
     ctx = err.get("ctx") or {}
     cause = ctx.get("error")

@@ -178,6 +178,8 @@ BAD = [
     ("track.irregularity", "medium", "track.irregularity", "'none', 'low' or 'high'"),
     ("track.seed", -1, "track.seed", "0"),
     ("track.seed", 1.5, "track.seed", "integer"),
+    ("vehicle.wagon.wheel_diameter", float("nan"), "vehicle.wagon.wheel_diameter", "finite number"),
+    ("vehicle.wagon.wheel_diameter", "big", "vehicle.wagon.wheel_diameter", "valid number"),
     ("track.model", "flexible", "track.model", "'rigid' or 'discrete'"),
     ("track.gauge_mm", 1399.0, "track.gauge_mm", "1400"),
     ("track.gauge_mm", 1471, "track.gauge_mm", "1470"),
