@@ -40,6 +40,8 @@ from typing import Annotated, Any, Literal
 from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
                       field_validator, model_validator)
 
+from railwear.errors import RailwearError
+
 __all__ = [
     "ConfigError",
     "Case",
@@ -82,7 +84,7 @@ _EXCLUSIVE = (("wheel", ("profile", "a", "file")), ("wear", ("mileage_km", "trip
 # =============================================================================================
 # errors
 # =============================================================================================
-class ConfigError(ValueError):
+class ConfigError(RailwearError, ValueError):
     """A case file (or an override) is unusable. ``str()`` is one line ``file: key.path: reason``.
 
     Attributes: ``file`` (str), ``key`` (dotted key path, or ``(file)`` / ``(syntax)``), ``reason``.

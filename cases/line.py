@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from railwear.cases.atomic import atomic_output
+from railwear.errors import RailwearError
 from railwear.wagon_model.errors import TrackError
 from railwear.wagon_model.track import Segment, Track, equilibrium_superelevation
 
@@ -57,7 +58,7 @@ INCLINATION_RAMP_M = 10.0  #: [A] length over which the rail inclination changes
 _INCL_RE = re.compile(r"^\s*1\s*:\s*([0-9]+(?:\.[0-9]*)?)\s*$")
 
 
-class LineError(ValueError):
+class LineError(RailwearError, ValueError):
     """A line file is unusable. ``str()`` is one line: ``file:line: column 'c': reason``."""
 
     def __init__(self, reason: str, file=None, line: int | None = None, column: str | None = None):

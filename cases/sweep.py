@@ -123,6 +123,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railwear.cases.atomic import atomic_output
+from railwear.errors import RailwearError
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
            "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
@@ -139,7 +140,7 @@ TABLE_FIXED_COLUMNS = ("run_id", "case", "status", "reason", "wall_time_s", "res
 # =============================================================================================
 # errors
 # =============================================================================================
-class SweepError(ValueError):
+class SweepError(RailwearError, ValueError):
     """A sweep file is unusable. ``str()`` is one line ``file: key.path: reason``."""
 
     def __init__(self, file, key: str, reason: str):

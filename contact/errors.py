@@ -1,7 +1,8 @@
 """Exceptions of the contact package: each names the file/argument and the reason."""
+from railwear.errors import RailwearError
 
 
-class ProfileError(ValueError):
+class ProfileError(RailwearError, ValueError):
     """A wheel or rail profile (file or parameters) is unusable.
 
     The message names the file (if any), the line (if known) and the reason, e.g.
@@ -21,7 +22,7 @@ class ProfileError(ValueError):
         super().__init__(where + reason)
 
 
-class ContactError(ValueError):
+class ContactError(RailwearError, ValueError):
     """Contact geometry or contact mechanics cannot be computed for the given input.
 
     Raised instead of returning NaN (e.g. no contact found, a non-positive load, a concave

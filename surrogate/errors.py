@@ -5,12 +5,14 @@ number in the file) where that applies, so ``railwear surrogate`` can print it a
 """
 from __future__ import annotations
 
+from railwear.errors import RailwearError
 
-class SurrogateError(ValueError):
+
+class SurrogateError(RailwearError, ValueError):
     """Bad input to the surrogate package (table, design, options, points).
 
-    Subclasses :class:`ValueError` so that generic callers can still catch it; the ``railwear`` CLI
-    lists it among the user errors it prints in one line (exit status 2).
+    Subclasses :class:`ValueError` so that generic callers can still catch it; as a
+    :class:`railwear.errors.RailwearError` the ``railwear`` CLI prints it in one line (exit status 2).
     """
 
     def __init__(self, message: str) -> None:

@@ -2,10 +2,12 @@
 
 Every exception names the *field* (parameter, argument or data column) that is wrong and the
 *reason*, e.g. ``ParameterError: PrimarySuspension.k_outer: must lie in (0, k_total) = (0, 1306000)
-N/m, got 1400000``. All derive from :class:`WagonModelError`, itself a :class:`ValueError`, so the
-CLI can catch one class and print one line.
+N/m, got 1400000``. All derive from :class:`WagonModelError`, itself a :class:`ValueError` and a
+:class:`railwear.errors.RailwearError`, so the CLI can catch one class and print one line.
 """
 from __future__ import annotations
+
+from railwear.errors import RailwearError, RunFailedError
 
 __all__ = [
     "WagonModelError",
@@ -16,7 +18,7 @@ __all__ = [
 ]
 
 
-class WagonModelError(ValueError):
+class WagonModelError(RailwearError, ValueError):
     """Base class: bad input or an impossible state in the wagon model.
 
     Attributes
@@ -41,8 +43,13 @@ class TrackError(WagonModelError):
     """A track layout, track query or irregularity specification is unusable."""
 
 
-class SimulationError(WagonModelError):
-    """A simulation could not be run or did not converge (for the Exudyn assembly)."""
+class SimulationError(WagonModelError, RunFailedError):
+    """A simulation could not be run or did not converge (for the Exudyn assembly).
+
+    A run failure: the command line exits with status 3 (:class:`railwear.errors.RunFailedError`).
+    """
+
+    exit_code = RunFailedError.exit_code
 
 
 class DerailmentError(SimulationError):

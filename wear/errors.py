@@ -1,8 +1,10 @@
 """Exceptions of the wear package."""
 from __future__ import annotations
 
+from railwear.errors import RailwearError
 
-class WearError(ValueError):
+
+class WearError(RailwearError, ValueError):
     """Invalid input to a wear computation (a law, a depth, samples, a profile update, a plot).
 
     The message names the offending field and the reason, e.g.
