@@ -1,29 +1,20 @@
-"""Results are never half-written: write to a temporary file in the same folder, then rename."""
+"""Results are never half-written: the package's one atomic writer, re-exported for ``cases``.
+
+:func:`atomic_write` and :func:`save_figure` live in :mod:`railwear._atomic` (standard library
+only, so ``wear`` and ``contact`` can use it too); :func:`atomic_output` is the path-yielding form
+used by the HDF5 and table writers (``atomic_write(path, mode=None)``).
+"""
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
-from pathlib import Path
+from railwear._atomic import FIGURE_FORMATS, atomic_write, file_mode, save_figure
+
+__all__ = ["atomic_output", "atomic_write", "save_figure", "file_mode", "FIGURE_FORMATS"]
 
 
-@contextlib.contextmanager
 def atomic_output(path, suffix: str | None = None):
     """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically.
 
     On an exception the temporary file is removed and ``path`` is left untouched.
+    Same as ``atomic_write(path, mode=None, suffix=suffix)``.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix or path.suffix, dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)          # an ordinary file, not mkstemp's private 0600
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    return atomic_write(path, mode=None, suffix=suffix)

@@ -528,11 +528,17 @@ def write_hdf5(path, case, results: list[CheckResult]) -> None:
 
 def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
     """Figures: twist (wheel lift and Y/Q vs s, paper Fig. 17), stability (lateral displacement
-    and amplitude vs speed, Fig. 18), track shift (ΣY_rms vs speed with the limit)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    and amplitude vs speed, Fig. 18), track shift (ΣY_rms vs speed with the limit). Pyplot-free
+    Figures (no backend is selected), saved atomically; returns the file names."""
     from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    from railwear._atomic import save_figure
+
+    def subplots(n=1, **kw):
+        fig = Figure(figsize=kw.pop("figsize"))
+        return fig, fig.subplots(n, 1, **kw)
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -542,7 +548,7 @@ def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
         p = out_dir / f"{case.name}_{r.test}.png"
         if r.test == "twist" and r.series["s"].size:
             s = r.series["s"]
-            fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+            fig, ax = subplots(3, figsize=(8, 8), sharex=True)
             ax[0].plot(s, r.series["superelevation"] * 1e3, "k")
             ax[0].set_ylabel("superelevation [mm]")
             ax[1].plot(s, r.series["wheel_lift"][:, 1] * 1e3, label=f"{name} 1R")
@@ -557,7 +563,7 @@ def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
             fig.suptitle(f"twist test, {case.vehicle.load}, 5 km/h, shims {r.values['shims_used']}")
         elif r.test == "stability" and r.series["t"].size:
             v = r.series["speed"] / KMH
-            fig, ax = plt.subplots(2, 1, figsize=(8, 6))
+            fig, ax = subplots(2, figsize=(8, 6))
             ax[0].plot(r.series["t"], r.series["wheelset_y"][:, 0] * 1e3, lw=0.6)
             ax[0].set_xlabel("t [s]")
             ax[0].set_ylabel("wheelset 1 lateral y [mm]")
@@ -572,7 +578,7 @@ def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
             fig.suptitle(f"deceleration method, {name}, {case.vehicle.load}")
         elif r.test == "track-shift":
             sp = r.values["track_shift_rms_kN"]
-            fig, ax = plt.subplots(figsize=(6, 4))
+            fig, ax = subplots(figsize=(6, 4))
             ax.plot([float(k) for k in sp], [np.nan if x is None else x for x in sp.values()], "o-", label=name)
             ax.axhline(r.values["limit_kN"], color="r", ls="--", label=f"limit {r.values['limit_kN']:.2f} kN")
             ax.set_xlabel("speed [km/h]")
@@ -582,7 +588,6 @@ def plot_results(out_dir, case, results: list[CheckResult]) -> list[str]:
         else:
             continue
         fig.tight_layout()
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
+        save_figure(fig, p, dpi=110)
         files.append(str(p))
     return files

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railwear.cases.atomic import atomic_output
+from railwear._atomic import atomic_write, save_figure
 from railwear.contact.conicity import equivalent_conicity
 from railwear.contact.geometry import LEFT, RIGHT, ContactTable, WheelsetTrack
 from railwear.contact.profiles import MM
@@ -71,8 +71,8 @@ class GeometryReport:
         }
 
     def write_json(self, path) -> None:
-        with atomic_output(path) as tmp:
-            tmp.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False))
+        with atomic_write(path, "w") as fh:
+            fh.write(json.dumps(self.to_dict(), indent=1, allow_nan=False))
 
     def summary_lines(self) -> list[str]:
         t = self.table
@@ -89,16 +89,27 @@ class GeometryReport:
         return lines
 
     # -- figure -------------------------------------------------------------------------------
-    def plot(self, path) -> None:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+    def plot(self, path=None, *, ax=None):
+        """The report figure: contact-point chart, Δr(y), tanγe(ŷ). ``ax``: a sequence of three
+        Axes (chart, Δr, conicity) to draw into; default a new pyplot-free Figure (no backend is
+        selected). Saved atomically to ``path`` (PNG) if given. Returns the Figure."""
         from matplotlib import cm
+        from matplotlib.colors import Normalize
 
         t, wt = self.table, self.track
-        fig = plt.figure(figsize=(12, 8.5))
-        gs = fig.add_gridspec(2, 2, height_ratios=[1.25, 1])
-        ax = fig.add_subplot(gs[0, :])
+        if ax is None:
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(12, 8.5))
+            gs = fig.add_gridspec(2, 2, height_ratios=[1.25, 1])
+            ax, ax2, ax3 = fig.add_subplot(gs[0, :]), fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[1, 1])
+            new = True
+        else:
+            axes = list(np.ravel(ax)) if isinstance(ax, (list, tuple, np.ndarray)) else [ax]
+            if len(axes) != 3:
+                raise ValueError(f"GeometryReport.plot: ax must be three Axes (chart, dr, conicity), got {len(axes)}")
+            ax, ax2, ax3 = axes
+            fig, new = ax.figure, False
         # left wheel and rail at the centred position, in track Y [mm]; wheel lifted by 12 mm
         lift = 12.0
         w, r = wt.wheels[LEFT], wt.rails[LEFT]
@@ -119,7 +130,7 @@ class GeometryReport:
                 zw = lift - w.dr_at(sw) / MM
                 zrr = (r.z_at(t.rail_y[k, LEFT, q]) - zr.max()) / MM
                 ax.plot([Yw, Yr], [zw, zrr], color=c, lw=0.7)
-        sm = plt.cm.ScalarMappable(cmap=cm.coolwarm, norm=plt.Normalize(-10, 10))
+        sm = cm.ScalarMappable(cmap=cm.coolwarm, norm=Normalize(-10, 10))
         fig.colorbar(sm, ax=ax, label="wheelset lateral displacement y [mm]", pad=0.01)
         ax.set_xlabel("track lateral position, left rail [mm]")
         ax.set_ylabel("height [mm]")
@@ -129,22 +140,21 @@ class GeometryReport:
         ax.set_ylim(-20, lift + 6)
         ax.legend(loc="upper right", fontsize=8)
 
-        ax2 = fig.add_subplot(gs[1, 0])
         ax2.plot(t.y / MM, t.rolling_radius_difference() / MM, "C0")
         ax2.set_xlabel("y [mm]")
         ax2.set_ylabel("Δr = r_left − r_right [mm]")
         ax2.set_title("rolling-radius difference")
         ax2.grid(alpha=0.3)
-        ax3 = fig.add_subplot(gs[1, 1])
         ok = np.isfinite(self.conicity)
         ax3.plot(AMPLITUDES_MM[ok], self.conicity[ok], "o-", color="C3")
         ax3.set_xlabel("amplitude ŷ [mm]")
         ax3.set_ylabel("tan γe")
         ax3.set_title("equivalent conicity (EN 15302 integration)")
         ax3.grid(alpha=0.3)
-        fig.suptitle(f"{t.wheel_names[0]} on {t.rail_names[0]}, gauge {wt.gauge / MM:.1f} mm, "
-                     f"flange-back {wt.flange_back / MM:.0f} mm")
-        fig.tight_layout()
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
-        plt.close(fig)
+        if new:
+            fig.suptitle(f"{t.wheel_names[0]} on {t.rail_names[0]}, gauge {wt.gauge / MM:.1f} mm, "
+                         f"flange-back {wt.flange_back / MM:.0f} mm")
+            fig.tight_layout()
+        if path is not None:
+            save_figure(fig, path, dpi=110)
+        return fig

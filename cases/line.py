@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railwear.cases.atomic import atomic_output
+from railwear._atomic import save_figure
 from railwear.errors import RailwearError
 from railwear.wagon_model.errors import TrackError
 from railwear.wagon_model.track import Segment, Track, equilibrium_superelevation
@@ -533,19 +533,26 @@ def line_statistics(line: Line, ds: float = 1.0) -> dict:
 
 
 # ---- figure ----------------------------------------------------------------------------------
-def plot_line(line: Line, path, dpi: int = 110) -> None:
+def plot_line(line: Line, path=None, dpi: int = 110, *, ax=None):
     """Figure after the paper's Fig. 3: curvature 1/R [1/km], superelevation [mm], speed [km/h]
-    against s [km]; switchbacks dashed, labels on top. Written atomically (PNG unless the suffix
-    says otherwise)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    against s [km]; switchbacks dashed, labels on top. ``ax``: three Axes to draw into (default a
+    new pyplot-free Figure: no backend is selected). Saved atomically to ``path`` if given (format
+    from the suffix: png, pdf, svg, jpg). Returns the Figure."""
     n = max(2, int(min(20000, math.ceil(line.length / 0.5))))
     s = np.linspace(line.s_start, line.s_end, n)
     st = line.track.at(s)
     km = s / 1000.0
-    fig, axes = plt.subplots(3, 1, figsize=(11, 7.5), sharex=True)
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(11, 7.5))
+        axes = list(fig.subplots(3, 1, sharex=True))
+        new = True
+    else:
+        axes = list(np.ravel(ax)) if isinstance(ax, (list, tuple, np.ndarray)) else [ax]
+        if len(axes) != 3:
+            raise LineError(f"plot_line: ax must be three Axes (curvature, superelevation, speed), got {len(axes)}")
+        fig, new = axes[0].figure, False
     axes[0].plot(km, st.curvature * 1000.0, lw=0.9, color="tab:blue")
     axes[0].axhline(0.0, color="0.6", lw=0.5)
     axes[0].set_ylabel("curvature 1/R [1/km]\n(+ left)")
@@ -571,10 +578,9 @@ def plot_line(line: Line, path, dpi: int = 110) -> None:
     pts = [(p, t) for p, t in line.labels if t.lower() != "reversal"]
     top.set_xticks([p / 1000.0 for p, _ in pts], [t for _, t in pts], fontsize=7, rotation=30, ha="left")
     axes[0].set_xlim(km[0], km[-1])
-    fig.suptitle(line.name, fontsize=10)
-    fig.tight_layout()
-    try:
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
+    if new:
+        fig.suptitle(line.name, fontsize=10)
+        fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, dpi=dpi)
+    return fig

@@ -17,12 +17,11 @@ Every defect raises :class:`~contact.errors.ProfileError` naming the file, the l
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from railwear._atomic import atomic_write
 from railwear.contact.errors import ProfileError
 from railwear.contact.profiles import MM, RailProfile, WheelProfile
 
@@ -227,16 +226,8 @@ def load_profile(path, kind: str) -> WheelProfile | RailProfile:
 
 
 def _atomic_write(path, text: str):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path, "w") as fh:      # the package's one atomic writer (0644 files)
+        fh.write(text)
 
 
 def write_simpack(profile: WheelProfile | RailProfile, path, comment: str = "") -> None:

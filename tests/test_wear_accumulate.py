@@ -128,9 +128,10 @@ def test_report_table_and_figures(result, prof, tmp_path):
     assert [r[0] for r in rows] == list(result.wheel_names) + ["total"]
     assert rows[-1][1] == pytest.approx(result.total_area_mm2)
     assert "mm²" in format_area_table(result.area)
-    f10 = plot_wear_depth(result.y, result.depth, tmp_path / "fig10.png")
+    f10, f14 = tmp_path / "fig10.png", tmp_path / "fig14.png"
+    plot_wear_depth(result.y, result.depth, f10)
     up = update_profiles([prof] * 8, result.depth, result.grids, distance=result.distance)
-    f14 = plot_profiles(prof, up.profiles[0], tmp_path / "fig14.png")
+    plot_profiles(prof, up.profiles[0], f14)
     for f in (f10, f14):
         assert f.exists() and f.stat().st_size > 1000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig10.png", "fig14.png"]  # no temp left

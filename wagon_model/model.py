@@ -570,19 +570,10 @@ class WagonModel:
 
 def save_state(state: dict, path) -> None:
     """Write a model state (:meth:`WagonModel.state`) to ``path`` (.npz), atomically."""
-    import os
-    import tempfile
-    from pathlib import Path
+    from railwear._atomic import atomic_write
 
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **state)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, "wb", suffix=".part") as fh:
+        np.savez(fh, **state)
 
 
 def load_state(path) -> dict:

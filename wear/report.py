@@ -1,23 +1,28 @@
 """Wear reports: wear-area table (mm²) and the paper's figures (Fig. 10 wear depth across the
-profile of the 8 wheels, Fig. 14 original vs worn profile), matplotlib Agg, saved atomically
-(temporary file in the target folder, then rename: results are never half-written)."""
+profile of the 8 wheels, Fig. 14 original vs worn profile).
+
+The plot functions draw into a given matplotlib Axes (``ax=``) or into a new
+:class:`matplotlib.figure.Figure` (no pyplot, so importing this module never selects or changes a
+backend) and return the Figure; with ``path`` the figure is also saved atomically (temporary file
+in the target folder, then rename; ordinary 0644 permissions) by :func:`save_figure`.
+"""
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from railwear._atomic import FIGURE_FORMATS
+from railwear._atomic import save_figure as _save_figure
+from railwear.contact.profiles import WheelProfile
+from railwear.wear.errors import WearError
+from railwear.wear.samples import WHEEL_NAMES
 
-from railwear.contact.profiles import WheelProfile  # noqa: E402
-from railwear.wear.errors import WearError  # noqa: E402
-from railwear.wear.samples import WHEEL_NAMES  # noqa: E402
+__all__ = ["wear_area_table", "format_area_table", "plot_wear_depth", "plot_profiles", "save_figure",
+           "wheel_styles", "DEPTH_UM_BELOW"]
 
-__all__ = ["wear_area_table", "format_area_table", "plot_wear_depth", "plot_profiles", "save_figure"]
+#: the wear-depth figure switches from mm to µm when the largest depth is below this [m]
+DEPTH_UM_BELOW = 1e-4
 
 
 def wear_area_table(area_m2, wheel_names=WHEEL_NAMES) -> list[tuple[str, float]]:
@@ -39,76 +44,112 @@ def format_area_table(area_m2, wheel_names=WHEEL_NAMES) -> str:
     return "\n".join(lines)
 
 
-def save_figure(fig, path) -> Path:
-    """Save ``fig`` to ``path`` atomically (temporary file in the same folder, then
-    ``os.replace``); the format follows the suffix. Closes the figure."""
+def save_figure(fig, path, dpi: float = 150) -> Path:
+    """Save ``fig`` to ``path`` atomically; the format follows the suffix (png, pdf, svg, jpg),
+    another suffix is a :class:`WearError` on ``path``. Returns the path."""
     path = Path(path)
-    if path.suffix.lower().lstrip(".") not in ("png", "pdf", "svg", "jpg", "jpeg"):
-        plt.close(fig)
-        raise WearError("path", f"unsupported figure format '{path.suffix}' (png, pdf, svg, jpg)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=path.suffix.lower().lstrip("."), dpi=150)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    if path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise WearError("path", f"{path}: unsupported figure format '{path.suffix}' (png, pdf, svg, jpg)")
+    return _save_figure(fig, path, dpi=dpi)
 
 
-def plot_wear_depth(y, depth, path, wheel_names=WHEEL_NAMES, title: str = "") -> Path:
-    """Fig. 10 style: wear depth [mm] against the lateral profile coordinate [mm] for each wheel
-    (1L, 1R, ... 4L, 4R; left wheels solid, right dashed). ``y`` (n,) [m], ``depth``
-    (n_wheels, n) [m]."""
+def _new_axes(ax, figsize, n: int = 1, **subplots_kw):
+    """``(fig, axes)``: the given Axes (one, or a sequence of ``n``) or new ones on a pyplot-free
+    Figure."""
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize, layout="tight")
+        axes = fig.subplots(n, 1, squeeze=False, **subplots_kw)[:, 0] if n > 1 else [fig.subplots()]
+        return fig, list(axes)
+    axes = [ax] if not isinstance(ax, (list, tuple, np.ndarray)) else list(np.ravel(ax))
+    return axes[0].figure, axes
+
+
+def wheel_styles(n_wheels: int = 8) -> list[dict]:
+    """Line styles of the wheels in the wear-depth figure: a distinct colour per wheel; bogie 1
+    (wheelsets 1, 2) wide translucent lines, bogie 2 (wheelsets 3, 4) thin dotted/dash-dotted
+    lines on top, so that wheelsets 1/3 and 2/4 (which wear alike) stay visible when they
+    coincide; left wheels solid/dotted, right wheels dashed/dash-dotted."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    out = []
+    for w in range(n_wheels):
+        ws, right = w // 2, w % 2
+        if ws % 4 < 2:      # bogie 1
+            st = dict(ls="--" if right else "-", lw=2.6, alpha=0.55, zorder=2)
+        else:               # bogie 2
+            st = dict(ls="-." if right else ":", lw=1.4, alpha=1.0, zorder=3)
+        out.append(dict(color=cmap(w % 10), **st))
+    return out
+
+
+def plot_wear_depth(y, depth, path=None, wheel_names=WHEEL_NAMES, title: str = "", *, ax=None):
+    """Fig. 10 style: wear depth against the lateral profile coordinate [mm] for each wheel
+    (1L, 1R, … 4L, 4R: eight distinct colour/line-style pairs, see :func:`wheel_styles`); depth in
+    mm, or in µm when the largest depth is below 0.1 mm. ``y`` (n,) [m], ``depth`` (n_wheels, n)
+    [m]. Draws into ``ax`` if given, else a new Figure; saves to ``path`` if given. Returns the
+    Figure."""
     y = np.asarray(y, dtype=float)
     d = np.atleast_2d(np.asarray(depth, dtype=float))
     if d.shape[-1] != y.size:
         raise WearError("depth", f"needs {y.size} nodes per wheel, got {d.shape[-1]}")
     if not np.all(np.isfinite(d)):
         raise WearError("depth", "must be finite")
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    if path is not None and Path(path).suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise WearError("path", f"{path}: unsupported figure format '{Path(path).suffix}' (png, pdf, svg, jpg)")
+    fig, (ax,) = _new_axes(ax, (8, 4.5))
     names = list(wheel_names) if len(wheel_names) == d.shape[0] else [f"wheel{i}" for i in range(d.shape[0])]
-    cmap = plt.get_cmap("tab10")
-    for w in range(d.shape[0]):
-        ax.plot(y * 1e3, d[w] * 1e3, color=cmap(w // 2), ls="-" if w % 2 == 0 else "--",
-                lw=1.2, label=names[w])
+    small = float(np.max(np.abs(d), initial=0.0)) < DEPTH_UM_BELOW
+    scale, unit = (1e6, "µm") if small else (1e3, "mm")
+    for w, st in zip(range(d.shape[0]), wheel_styles(d.shape[0])):
+        ax.plot(y * 1e3, d[w] * scale, label=names[w], **st)
     ax.set_xlabel("lateral position on the wheel y [mm] (flange < 0 < field side)")
-    ax.set_ylabel("wear depth [mm]")
+    ax.set_ylabel(f"wear depth [{unit}]")
     ax.set_title(title or "Wear distribution across the wheel profile")
     ax.grid(True, alpha=0.3)
     ax.legend(ncol=4, fontsize=8)
-    fig.tight_layout()
-    return save_figure(fig, path)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
 
 
-def plot_profiles(original: WheelProfile, worn, path, labels=None, title: str = "") -> Path:
+def plot_profiles(original: WheelProfile, worn, path=None, labels=None, title: str = "", *, ax=None):
     """Fig. 14 style: original profile and one or more worn profiles (radius offset [mm] against
-    y [mm]), plus the removed depth (radial difference) on a second axis."""
+    y [mm]), plus the removed depth (radial difference [mm]) on a second axis. ``ax``: one Axes
+    (profiles only) or two (profiles, difference); default a new two-panel Figure. Saves to
+    ``path`` if given. Returns the Figure."""
     worn = [worn] if isinstance(worn, WheelProfile) else list(worn)
     for p in [original, *worn]:
         if not isinstance(p, WheelProfile):
             raise WearError("profile", f"must be a WheelProfile, not {type(p).__name__}")
+    if path is not None and Path(path).suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise WearError("path", f"{path}: unsupported figure format '{Path(path).suffix}' (png, pdf, svg, jpg)")
     labels = labels or [p.name for p in worn]
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True,
-                                  gridspec_kw={"height_ratios": [2, 1]})
+    if ax is None:
+        fig, axes = _new_axes(None, (8, 6), 2, sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    else:
+        fig, axes = _new_axes(ax, None)
+        if len(axes) > 2:
+            raise WearError("ax", f"one or two Axes (profiles, difference), got {len(axes)}")
+    ax, ax2 = axes[0], (axes[1] if len(axes) > 1 else None)
+    ax.plot(original.y * 1e3, original.dr * 1e3, "k-", lw=1.2, label=original.name)
     lo = max(original.y_range[0], *(p.y_range[0] for p in worn))
     hi = min(original.y_range[1], *(p.y_range[1] for p in worn))
-    y = np.linspace(lo, hi, 1301)
-    ax.plot(original.y * 1e3, original.dr * 1e3, "k-", lw=1.2, label=original.name)
+    yg = np.linspace(lo, hi, 1301)
     for p, lab in zip(worn, labels):
         ax.plot(p.y * 1e3, p.dr * 1e3, lw=1.0, label=lab)
-        ax2.plot(y * 1e3, (original.dr_at(y) - p.dr_at(y)) * 1e3, lw=1.0, label=lab)
+        if ax2 is not None:
+            ax2.plot(yg * 1e3, (original.dr_at(yg) - p.dr_at(yg)) * 1e3, lw=1.0, label=lab)
     ax.set_ylabel("radius offset dr [mm]")
     ax.set_title(title or "Original and worn wheel profile")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    ax2.set_xlabel("lateral position on the wheel y [mm]")
-    ax2.set_ylabel("radial difference [mm]")
-    ax2.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return save_figure(fig, path)
+    (ax2 or ax).set_xlabel("lateral position on the wheel y [mm]")
+    if ax2 is not None:
+        ax2.set_ylabel("radial difference [mm]")
+        ax2.grid(True, alpha=0.3)
+    if path is not None:
+        save_figure(fig, path)
+    return fig

@@ -287,11 +287,16 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from railwear.cases.plots_surrogate import plot_constrained_surface, plot_response_surface, plot_rmse_map
 
-        figures.append(str(plot_response_surface(sm, args.plot / "surrogate_response.png", opt)))
-        figures.append(str(plot_rmse_map(sm, args.plot / "surrogate_rmse.png", opt, infill_pts)))
+        f = args.plot / "surrogate_response.png"
+        plot_response_surface(sm, f, opt)
+        figures.append(str(f))
+        f = args.plot / "surrogate_rmse.png"
+        plot_rmse_map(sm, f, opt, infill_pts)
+        figures.append(str(f))
         if sm_g is not None:
-            figures.append(str(plot_constrained_surface(
-                sm, sm_g, con.op, con.bound, args.plot / "surrogate_constrained.png", opt, copt)))
+            f = args.plot / "surrogate_constrained.png"
+            plot_constrained_surface(sm, sm_g, con.op, con.bound, f, opt, copt)
+            figures.append(str(f))
         print("  figures: " + ", ".join(figures))
 
     if args.json:
