@@ -5,9 +5,18 @@ Subpackages (each a top-level folder of the repository, mapped here by ``package
 ``railwear.contact``, ``railwear.wear``, ``railwear.wagon_model``, ``railwear.surrogate``,
 ``railwear.cases``.
 """
-from importlib.metadata import PackageNotFoundError, version as _version
 
-try:
-    __version__ = _version("railwear")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0+unknown"
+
+def __getattr__(name):
+    """``__version__`` is read from the installed metadata on first use (importing
+    importlib.metadata costs ~0.1 s, which ``railwear --help`` should not pay)."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            v = version("railwear")
+        except PackageNotFoundError:  # pragma: no cover - a source tree without install
+            v = "0+unknown"
+        globals()["__version__"] = v
+        return v
+    raise AttributeError(f"module 'railwear' has no attribute {name!r}")

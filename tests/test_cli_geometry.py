@@ -16,8 +16,9 @@ def test_geometry_command_json_and_figure(tmp_path, capsys):
     rc = main(["geometry", "--wheel", "S1002", "--rail", "60E1", "--inclination", "1/40",
                "--out", str(tmp_path), "--json", str(out_json)])
     assert rc == 0
-    text = capsys.readouterr().out
-    assert "tan(gamma_e)" in text and "figure:" in text
+    cap = capsys.readouterr()
+    assert "tan(gamma_e)" in cap.out                     # the report on stdout
+    assert "figure:" in cap.err and "numbers:" in cap.err   # files written: messages on stderr
     png = next(tmp_path.glob("geometry_*.png"))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data = json.loads(out_json.read_text())

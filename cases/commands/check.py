@@ -10,10 +10,9 @@ beside the linear ones.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from railwear.cases.atomic import atomic_output
+from railwear.cases.commands._common import add_json, report, write_json, wrote
 
 _CHOICES = ("twist", "stability", "track-shift", "linear", "all")
 #: options of the linear test: (argparse dest, option name, default [km/h])
@@ -28,8 +27,9 @@ def add_parser(sub) -> None:
                                    "(wheel lift of the leading outer wheel < 5 mm, Y/Q < 1.2), running "
                                    "stability (deceleration method, critical speed > 51 km/h) and track "
                                    "shift force (ΣY_rms at 132/110/91 km/h vs ½·0.85·(10 + 2Q0/3) kN). "
-                                   "Prints a verdict table, writes OUT/<case>_check.h5 and figures.")
-    p.add_argument("case", type=Path, help="case file (TOML), e.g. cases/cases/check_s1002.toml")
+                                   "Prints a verdict table, writes OUT/<case>_check.h5 and figures. "
+                                   "Exit status 0 when every test passes, 1 when one fails.")
+    p.add_argument("case", type=Path, help="case file (TOML), e.g. check_s1002.toml of 'railwear examples'")
     p.add_argument("--test", choices=_CHOICES, default="all",
                    help="which test (default all = twist, stability, track-shift; 'linear' = eigenvalue "
                         "analysis with/without friction, not part of all)")
@@ -38,7 +38,7 @@ def add_parser(sub) -> None:
                        help=f"linear test: {what} of the speed grid [km/h] (default {default:g})")
     p.add_argument("--with-stability", action="store_true",
                    help="linear test: also run the deceleration method and print its critical speed beside")
-    p.add_argument("--json", type=Path, default=None, help="write the numbers per test as JSON here")
+    add_json(p, "the numbers per test")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
     p.add_argument("--shims", choices=("standard", "paper", "none"), default="standard",
                    help="twist-test shims: from the standard's formulas (default), the paper's numbers, or none")
@@ -47,11 +47,9 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from railwear.cases.checks import TESTS, plot_results, run_checks, verdict_lines, write_hdf5
+    from railwear.cases.checks import TESTS, linear_speeds_kmh, plot_results, run_checks, verdict_lines, write_hdf5
     from railwear.cases.config import load_case
-
-    from railwear.cases.checks import linear_speeds_kmh
-    from railwear.cases.cli import UserInputError
+    from railwear.errors import EXIT_OK, EXIT_VERDICT_FAIL, UserInputError
 
     given = {dest: getattr(args, dest, None) for dest, *_ in _LINEAR_OPTS}
     opt_name = {dest: opt for dest, opt, *_ in _LINEAR_OPTS}
@@ -76,19 +74,17 @@ def run(args) -> int:
     else:
         tests = (args.test,)
     results = run_checks(case, tests, twist={"shims": args.shims}, linear=lin)
+    say = report(args)
     for line in verdict_lines(case, results):
-        print(line)
+        say(line)
     out = Path(args.out) if args.out is not None else Path(case.output.folder)
     h5 = out / f"{case.name}_check.h5"
     write_hdf5(h5, case, results)
-    print(f"result: {h5}")
+    wrote("result", h5)
     if case.output.figures and not args.no_figures:
         for f in plot_results(out, case, results):
-            print(f"figure: {f}")
-    if args.json:
-        data = {"case": case.name, "tests": {r.test: r.as_json() for r in results},
-                "pass": all(bool(r.passed) for r in results)}
-        with atomic_output(args.json) as tmp:
-            tmp.write_text(json.dumps(data, indent=1, ensure_ascii=False, default=float))
-        print(f"numbers: {args.json}")
-    return 0 if all(bool(r.passed) for r in results) else 1
+            wrote("figure", f)
+    passed = all(bool(r.passed) for r in results)
+    write_json(args, {"case": case.name, "tests": {r.test: r.as_json() for r in results}, "pass": passed},
+               "numbers", ensure_ascii=False, default=float)
+    return EXIT_OK if passed else EXIT_VERDICT_FAIL

@@ -6,10 +6,13 @@ import math
 import re
 from pathlib import Path
 
-from railwear.contact.errors import ProfileError
-from railwear.contact.geometry import FLANGE_BACK_SPACING, NOMINAL_GAUGE, NOMINAL_RADIUS, WheelsetTrack
-from railwear.contact.profile_io import load_profile
-from railwear.contact.profiles import incline, parse_inclination, rail_by_name, s1002_scaled, wheel_by_name
+from railwear.cases.commands._common import add_json, report, write_json, wrote
+
+#: defaults of the lengths [m], as :mod:`railwear.contact.geometry` gives them (a test checks
+#: that they agree; written here so that ``--help`` does not import the contact package)
+DEFAULT_GAUGE = 1.435
+DEFAULT_FLANGE_BACK = 1.360
+DEFAULT_RADIUS = 0.46
 
 
 def add_parser(sub) -> None:
@@ -23,20 +26,24 @@ def add_parser(sub) -> None:
     p.add_argument("--wheel-file", type=Path, help="wheel profile file (.prw or two-column CSV in mm)")
     p.add_argument("--rail", default="60E1", help="rail name: 60E1/UIC60 or 60E2 (60E1 geometry) (default 60E1)")
     p.add_argument("--inclination", default=None,
-                   help="rail inclination, e.g. 1/40, 1/20, inf (default 1/40; with --rail-file the file "
-                        "is used as it is unless this is given, trap T2)")
+                   help="rail inclination, e.g. 1/40, 1/20, inf (default 1/40; a --rail-file is used "
+                        "as it is, already inclined or not, unless this is given)")
     p.add_argument("--rail-file", type=Path, help="rail profile file (.prr or two-column CSV in mm)")
-    p.add_argument("--gauge", type=float, default=NOMINAL_GAUGE, help="track gauge [m] (default 1.435)")
+    p.add_argument("--gauge", type=float, default=DEFAULT_GAUGE, help=f"track gauge [m] (default {DEFAULT_GAUGE})")
     p.add_argument("--curve-radius", type=float, default=None, help="curve radius [m] for the gauge widening of paper Eq. (1)")
-    p.add_argument("--flange-back", type=float, default=FLANGE_BACK_SPACING, help="flange-back spacing [m] (default 1.360)")
-    p.add_argument("--radius", type=float, default=NOMINAL_RADIUS, help="nominal rolling radius [m] (default 0.46)")
+    p.add_argument("--flange-back", type=float, default=DEFAULT_FLANGE_BACK,
+                   help=f"flange-back spacing [m] (default {DEFAULT_FLANGE_BACK:.3f})")
+    p.add_argument("--radius", type=float, default=DEFAULT_RADIUS, help=f"nominal rolling radius [m] (default {DEFAULT_RADIUS})")
     p.add_argument("--out", type=Path, default=Path("out"), help="folder for the default figure (default out/)")
     p.add_argument("--plot", type=Path, help="figure file (PNG); default OUT/geometry_<wheel>_<rail>.png")
-    p.add_argument("--json", type=Path, help="write the numbers as JSON here")
+    add_json(p, "the numbers")
     p.set_defaults(func=run)
 
 
 def _wheel(args):
+    from railwear.contact.profile_io import load_profile
+    from railwear.contact.profiles import s1002_scaled, wheel_by_name
+
     if args.wheel_file is not None:
         return load_profile(args.wheel_file, "wheel")
     if args.a is not None:
@@ -45,6 +52,9 @@ def _wheel(args):
 
 
 def _rail(args):
+    from railwear.contact.profile_io import load_profile
+    from railwear.contact.profiles import incline, parse_inclination, rail_by_name
+
     if args.rail_file is not None:
         rail = load_profile(args.rail_file, "rail")
         return incline(rail, parse_inclination(args.inclination)) if args.inclination else rail
@@ -53,6 +63,8 @@ def _rail(args):
 
 def run(args: argparse.Namespace) -> int:
     from railwear.cases.geometry_report import GeometryReport
+    from railwear.contact.errors import ProfileError
+    from railwear.contact.geometry import WheelsetTrack
 
     for name in ("gauge", "flange_back", "radius"):
         v = getattr(args, name)
@@ -61,14 +73,13 @@ def run(args: argparse.Namespace) -> int:
     wheel, rail = _wheel(args), _rail(args)
     track = WheelsetTrack(wheel, rail, gauge=args.gauge, curve_radius=args.curve_radius,
                           flange_back=args.flange_back, nominal_radius=args.radius)
-    report = GeometryReport.compute(track)
-    for line in report.summary_lines():
-        print(line)
+    geo = GeometryReport.compute(track)
+    say = report(args)
+    for line in geo.summary_lines():
+        say(line)
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"geometry_{wheel.name}_{rail.name}")
     plot = args.plot or (args.out / f"{stem}.png")
-    report.plot(plot)
-    print(f"figure: {plot}")
-    if args.json:
-        report.write_json(args.json)
-        print(f"numbers: {args.json}")
+    geo.plot(plot)
+    wrote("figure", plot)
+    write_json(args, geo.to_dict(), "numbers", allow_nan=False)
     return 0

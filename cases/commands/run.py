@@ -2,10 +2,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from railwear.cases.atomic import atomic_output
+from railwear.cases.commands._common import add_json, report, write_json
 
 
 def _stretch(text: str):
@@ -22,25 +21,25 @@ def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run a case: dynamics and wear loop, result file, figures",
                        description="Run a case file (TOML): the wagon on the line with the wear loop "
                                    "(profile updates every 0.01 mm of wear by default). Writes "
-                                   "OUT/<case>.h5 (complete, or marked failed with the reason) and figures.")
-    p.add_argument("case", type=Path, help="case file (TOML), e.g. cases/cases/demo_short.toml")
+                                   "OUT/<case>.h5 (complete, or marked failed with the reason) and figures. "
+                                   "Exit status 3 when the run failed (e.g. derailed).")
+    p.add_argument("case", type=Path, help="case file (TOML); 'railwear examples' lists the shipped ones")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
     p.add_argument("--stretch", type=_stretch, default=None, metavar="S0:S1",
                    help="run only this stretch of the line, in km (e.g. 0:2.5)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (batch use)")
-    p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    add_json(p, "the summary")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from railwear.cases.config import load_case
     from railwear.cases.run import run_case
+    from railwear.errors import EXIT_RUN_FAILED
 
     case = load_case(args.case)
     summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet)
+    say = report(args)
     for line in summary.lines():
-        print(line)
-    if args.json:
-        with atomic_output(args.json) as tmp:
-            tmp.write_text(json.dumps(summary.as_dict(), indent=1))
-    return 0 if summary.status == "complete" else 3
+        say(line)
+    write_json(args, summary.as_dict(), "summary")
+    return 0 if summary.status == "complete" else EXIT_RUN_FAILED

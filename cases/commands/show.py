@@ -1,8 +1,9 @@
 """``railwear show``: the summary of an existing result file."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
+
+from railwear.cases.commands._common import add_json, report, write_json
 
 
 def add_parser(sub) -> None:
@@ -10,7 +11,7 @@ def add_parser(sub) -> None:
                        description="Print the summary of a railwear result file: status, mileage, "
                                    "wear area per wheel and in total.")
     p.add_argument("result", type=Path, help="result file written by 'railwear run'")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_json(p, "the summary")
     p.set_defaults(func=run)
 
 
@@ -18,9 +19,8 @@ def run(args) -> int:
     from railwear.cases.results import read_summary
 
     s = read_summary(args.result)
-    if args.json:
-        print(json.dumps(s.as_dict(), indent=1))
-    else:
-        for line in s.lines():
-            print(line)
+    say = report(args)
+    for line in s.lines():
+        say(line)
+    write_json(args, s.as_dict(), "summary")
     return 0
