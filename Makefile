@@ -18,7 +18,7 @@ install: $(STAMP)
 
 # the main job: a short case (S1002, laden, 2.5 km of the Rübeland line, wear loop), figures in out/
 demo: $(STAMP)
-	$(BIN)/railwear run cases/cases/demo_short.toml --out out --json out/demo_summary.json
+	$(BIN)/railwear run railwear/examples/demo_short.toml --out out --json out/demo_summary.json
 
 # the contact-geometry report of S1002 on 60E1 1:40 (conicity, contact points)
 geometry: $(STAMP)

@@ -32,7 +32,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # one core per run, in every pr
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
+LINE = ROOT / "railwear" / "examples" / "curve_r300.csv"
 
 
 def write_inputs(folder: Path, stretch_km: float) -> dict[str, Path]:

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ROOT / "cases" / "cases"
+CASES = ROOT / "railwear" / "examples"
 
 #: assumed primary parameters: (case key under [vehicle.primary], low, high, reason)
 SENSITIVITY = [

@@ -3,7 +3,7 @@
 A case file names the vehicle (load state, primary stiffness), the wheel and rail profiles, the
 line and the stretch of it, the track, the contact and wear models, the solver and the output::
 
-    case = load_case("cases/cases/demo_short.toml")
+    case = load_case("railwear/examples/demo_short.toml")
     case.vehicle.k_outer        # N/m   (file: vehicle.k_outer_kN_per_m, kN/m)
     case.line.stretch           # (s0, s1) in m (file: line.stretch_km, km) or None
     case2 = case.with_overrides({"vehicle.k_outer_kN_per_m": 600, "wheel.a": 1.03})
@@ -412,7 +412,7 @@ class LineSection(BaseModel):
     model_config = _STRICT
 
     file: str = Field(
-        description="Line file (cases/lines format, see cases/lines/README.md), relative to the case "
+        description="Line file (line-file format, see railwear/examples/README.md), relative to the case "
                     "file's folder. REQUIRED. → case.line.file (absolute Path)")
     stretch_km: list[float] | None = Field(
         None, min_length=2, max_length=2,

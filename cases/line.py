@@ -1,7 +1,7 @@
 """Line files: a track layout plus line speed, turned into a :class:`wagon_model.track.Track` and a
 smooth speed profile for the dynamics.
 
-File formats (details and units in ``cases/lines/README.md``): UTF-8 CSV, ``#`` comment lines and
+File formats (details and units in ``railwear/examples/README.md``): UTF-8 CSV, ``#`` comment lines and
 blank lines ignored, one header row. Two layouts are recognised by their header:
 
 * **segments** (the shipped files): ``kind,length_m,radius_m,superelevation_mm,inclination,speed_kmh``

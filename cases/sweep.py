@@ -77,7 +77,7 @@ Cluster use (SLURM via dask-jobqueue; the sweep only needs a scheduler address):
                            python="/path/to/railwear/.venv/bin/python")
     cluster.scale(jobs=24)           # 24 one-core jobs = 24 workers
     print(cluster.scheduler_address) # tcp://10.1.2.3:8786
-    # then, from the same machine:  railwear sweep cases/sweeps/paper_12x6.toml --scheduler tcp://10.1.2.3:8786
+    # then, from the same machine:  railwear sweep railwear/examples/paper_12x6.toml --scheduler tcp://10.1.2.3:8786
 
 or start ``dask scheduler`` on one node and ``dask worker tcp://HOST:8786 --nworkers 1
 --nthreads 1`` in each batch job. Use one thread per worker: a run is single-core and holds the

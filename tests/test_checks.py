@@ -116,7 +116,7 @@ def test_short_twist_run(tmp_path):
     from railwear.cases.config import load_case
     from pathlib import Path
 
-    case = load_case(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")
+    case = load_case(Path(__file__).resolve().parents[1] / "railwear" / "examples" / "check_s1002.toml")
     # shortened layout (transition 12 m, ramp 2 m into the arc) at 10 km/h, until the leading
     # wheelset has passed the ramp: a few seconds of wall time
     lay = ck.TwistLayout(transition=12.0, ramp_start_in_arc=2.0, arc_length=60.0)

@@ -12,8 +12,8 @@ import pytest
 from railwear.cases.config import CaseFile, ConfigError, load_case, parse_case
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES_DIR = ROOT / "cases" / "cases"
-SHIPPED = sorted(CASES_DIR.glob("*.toml"))
+CASES_DIR = ROOT / "railwear" / "examples"
+SHIPPED = sorted(p for p in CASES_DIR.glob("*.toml") if "base_case" not in p.read_text())  # cases, not sweeps
 
 
 # ---------------------------------------------------------------------------------------------

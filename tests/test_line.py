@@ -1,4 +1,4 @@
-"""Line files (cases/lines/*.csv) and their loader cases.line: shipped lines, validation, speed
+"""Line files (railwear/examples/*.csv) and their loader cases.line: shipped lines, validation, speed
 profile, stretches and the Fig. 3-style plot."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from railwear.cases.line import Line, LineError, line_statistics, load_line, plot_line
 from railwear.wagon_model.track import Track
 
-LINES = Path(__file__).resolve().parents[1] / "cases" / "lines"
+LINES = Path(__file__).resolve().parents[1] / "railwear" / "examples"
 SHIPPED = sorted(LINES.glob("*.csv"))
 HEADER = "kind,length_m,radius_m,superelevation_mm,inclination,speed_kmh\n"
 

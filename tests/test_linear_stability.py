@@ -214,7 +214,7 @@ def test_cli_linear_option_errors(capsys):
     before the case is loaded or any model is built)."""
     from railwear.cases.cli import main
 
-    case = str(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")
+    case = str(Path(__file__).resolve().parents[1] / "railwear" / "examples" / "check_s1002.toml")
     for args, opt in ((["--test", "linear", "--v-min-kmh", "-5"], "--v-min-kmh"),
                       (["--test", "linear", "--v-min-kmh", "80", "--v-max-kmh", "60"], "--v-max-kmh"),
                       (["--test", "linear", "--v-max-kmh", "nan"], "--v-max-kmh"),
@@ -237,7 +237,7 @@ def test_run_linear_table_json_and_hdf5(table_140, tmp_path):
     from railwear.cases.config import load_case
     from railwear.wagon_model.parameters import SgnssWagon
 
-    case = load_case(Path(__file__).resolve().parents[1] / "cases" / "cases" / "check_s1002.toml")
+    case = load_case(Path(__file__).resolve().parents[1] / "railwear" / "examples" / "check_s1002.toml")
     r = run_linear(case, 5.0, 10.0, 5.0, setup=(SgnssWagon("tare"), [table_140] * 4))
     assert r.passed is False
     d = r.as_json()

@@ -11,7 +11,7 @@ from railwear.cases.config import load_case, parse_case
 from railwear.cases.run import run_case
 
 ROOT = Path(__file__).resolve().parents[1]
-LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
+LINE = ROOT / "railwear" / "examples" / "curve_r300.csv"
 
 
 def _case(tmp_path, **extra):
@@ -147,7 +147,7 @@ def test_stretch_from_mid_line_starts_on_the_track(tmp_path):
     """A stretch that starts mid-line (where the centreline is far from the origin and turned)
     runs: the wagon is placed on the track pose at its start (it used to start at the origin and
     stop at once, 'left the contact-table range')."""
-    case = load_case(Path(__file__).resolve().parents[1] / "cases" / "cases" / "demo_short.toml")
+    case = load_case(Path(__file__).resolve().parents[1] / "railwear" / "examples" / "demo_short.toml")
     case = case.with_overrides({"track.irregularity": "none"})
     r = run_case(case, out_dir=tmp_path, stretch=(3600.0, 3900.0), quiet=True)
     assert r.status == "complete", getattr(r, "message", "")

@@ -15,7 +15,7 @@ import pytest
 from railwear.cases.sweep import SweepError, checks_path, expand, load_sweep, parse_sweep, read_table_h5, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
+LINE = ROOT / "railwear" / "examples" / "curve_r300.csv"
 
 TINY_CASE = f"""
 [vehicle]
@@ -48,7 +48,7 @@ def _sweep(tmp_path: Path, body: str, name: str = "sw", folder: str = "runs") ->
 # expansion
 # ---------------------------------------------------------------------------------------------
 def test_paper_grid_expansion():
-    sw = load_sweep(ROOT / "cases" / "sweeps" / "paper_12x6.toml")
+    sw = load_sweep(ROOT / "railwear" / "examples" / "paper_12x6.toml")
     runs = expand(sw)
     assert len(runs) == 72
     a = sorted({r.values["a"] for r in runs})
@@ -60,11 +60,11 @@ def test_paper_grid_expansion():
     assert [r.values["k_outer_kN_per_m"] for r in runs[:6]] == k
     assert runs[0].run_id == "001" and runs[-1].name == "paper_12x6_072"
     assert runs[7].overrides == {"wheel.a": 0.95, "vehicle.k_outer_kN_per_m": 398.0}
-    assert sw.base_case == (ROOT / "cases" / "cases" / "ruebeland_s1002.toml").resolve()
+    assert sw.base_case == (ROOT / "railwear" / "examples" / "ruebeland_s1002.toml").resolve()
 
 
 def test_demo_sweep_and_overrides():
-    sw = load_sweep(ROOT / "cases" / "sweeps" / "demo_3x2.toml")
+    sw = load_sweep(ROOT / "railwear" / "examples" / "demo_3x2.toml")
     runs = expand(sw)
     assert len(runs) == 6
     assert runs[0].overrides["line.stretch_km"] == [0.0, 0.3]
@@ -165,7 +165,7 @@ def test_missing_base_case_and_cli_one_line(tmp_path):
     p.write_text('base_case = "nope.toml"\n[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n')
     with pytest.raises(SweepError, match="base_case: case file not found"):
         load_sweep(p)
-    out = subprocess.run([sys.executable, "-m", "cases.cli", "sweep", str(p)], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-m", "railwear.cases.cli", "sweep", str(p)], capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "SweepError" in out.stderr and "base_case" in out.stderr
 
