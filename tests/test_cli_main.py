@@ -149,9 +149,25 @@ def test_exit_4_internal_error(monkeypatch, capsys):
     assert "please report" in err and "Traceback" in err and "RuntimeError" in err
 
 
-def test_exit_1_verdict_fail(tmp_path, capsys):
+def test_exit_1_verdict_fail(tmp_path, monkeypatch, capsys):
     """The linear stability check of the tare S1002 wagon on a 5–10 km/h grid: unstable already at
-    5 km/h (test_linear_stability), so the verdict is FAIL and the exit status 1."""
+    5 km/h (test_linear_stability), so the verdict is FAIL and the exit status 1. The four
+    wheelsets carry the same new S1002 wheels, so one contact table serves all four (the check
+    builds four identical ones)."""
+    import railwear.cases.checks as checks
+
+    def setup_one_table(case):
+        from railwear.cases.run import rail_profile, wagon, wheel_profiles
+        from railwear.wagon_model.wheel_rail import dynamics_table
+
+        wheels, wg = wheel_profiles(case), wagon(case)
+        assert all(w.name == wheels[0].name for w in wheels)
+        table = dynamics_table(wheels[0], rail_profile(case), wheel_right=wheels[1], gauge=case.track.gauge,
+                               flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius,
+                               y_max=checks.TABLE_Y_MAX)
+        return wg, [table] * 4
+
+    monkeypatch.setattr(checks, "_setup", setup_one_table)
     rc = main(["check", str(EXAMPLES / "check_s1002.toml"), "--test", "linear", "--v-min-kmh", "5",
                "--v-max-kmh", "10", "--v-step-kmh", "5", "--out", str(tmp_path), "--no-figures",
                "--json", "-"])
