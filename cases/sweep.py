@@ -77,7 +77,7 @@ Cluster use (SLURM via dask-jobqueue; the sweep only needs a scheduler address):
                            python="/path/to/railwear/.venv/bin/python")
     cluster.scale(jobs=24)           # 24 one-core jobs = 24 workers
     print(cluster.scheduler_address) # tcp://10.1.2.3:8786
-    # then, from the same machine:  railwear sweep cases/sweeps/paper_12x6.toml --scheduler tcp://10.1.2.3:8786
+    # then, from the same machine:  railwear sweep railwear/examples/paper_12x6.toml --scheduler tcp://10.1.2.3:8786
 
 or start ``dask scheduler`` on one node and ``dask worker tcp://HOST:8786 --nworkers 1
 --nthreads 1`` in each batch job. Use one thread per worker: a run is single-core and holds the
@@ -122,6 +122,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railwear.cases.atomic import atomic_output
+from railwear.errors import RailwearError
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
            "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
@@ -138,7 +139,7 @@ TABLE_FIXED_COLUMNS = ("run_id", "case", "status", "reason", "wall_time_s", "res
 # =============================================================================================
 # errors
 # =============================================================================================
-class SweepError(ValueError):
+class SweepError(RailwearError, ValueError):
     """A sweep file is unusable. ``str()`` is one line ``file: key.path: reason``."""
 
     def __init__(self, file, key: str, reason: str):

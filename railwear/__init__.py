@@ -6,20 +6,25 @@ Subpackages (each a top-level folder of the repository, mapped here by ``package
 ``railwear.cases``. Read a run's result file with :func:`railwear.open_result`
 (:mod:`railwear.result`); the HDF5 convention of all result files is :mod:`railwear.hdf5`.
 """
-from importlib.metadata import PackageNotFoundError, version as _version
-
-try:
-    __version__ = _version("railwear")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0+unknown"
 
 __all__ = ["open_result", "__version__"]
 
 
 def __getattr__(name):
-    # lazy: ``import railwear`` (and so ``railwear --help``) does not load h5py/numpy
+    """Lazy attributes: ``open_result`` (imports h5py/numpy on first use) and ``__version__``
+    (read from the installed metadata on first use: importing importlib.metadata costs ~0.1 s,
+    which ``railwear --help`` should not pay)."""
     if name == "open_result":
         from railwear.result import open_result
 
         return open_result
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            v = version("railwear")
+        except PackageNotFoundError:  # pragma: no cover - a source tree without install
+            v = "0+unknown"
+        globals()["__version__"] = v
+        return v
     raise AttributeError(f"module 'railwear' has no attribute {name!r}")

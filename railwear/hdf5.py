@@ -25,6 +25,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from railwear.errors import RailwearError
+
 FORMAT = "railwear"
 #: the layout version this railwear writes and the newest it reads
 FORMAT_VERSION = 1
@@ -33,11 +35,11 @@ WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
 STR = h5py.string_dtype()
 
 
-class ResultFileError(ValueError):
-    """A file is not a railwear file, is of another kind, or is newer than this railwear reads.
+class ResultFileError(RailwearError, ValueError):
+    """A file is not a railwear file, is of another kind, or is newer than this railwear reads
+    (bad input: exit status 2).
 
     ``file``, ``field`` and ``reason`` are attributes; the message is ``file: reason``.
-    (A ``ValueError`` for now; to be re-based on the package's common error base.)
     """
 
     def __init__(self, file, reason: str, field: str | None = None):
