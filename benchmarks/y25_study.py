@@ -57,7 +57,7 @@ def _case_text(load: str, a: float, k_outer: float, stretch, primary: dict, extr
         if extra.get(table):
             lines += [f"[vehicle.{table}]"] + [f"{k} = {v!r}" for k, v in extra[table].items()]
     lines += ["[wheel]", f"a = {a:g}", "[rail]", 'profile = "60E1"', f'inclination = "{inclination}"',
-              "[line]", 'file = "../lines/ruebeland.csv"', f"stretch_km = [{stretch[0]:g}, {stretch[1]:g}]",
+              "[line]", 'file = "ruebeland.csv"', f"stretch_km = [{stretch[0]:g}, {stretch[1]:g}]",
               "[track]", f'irregularity = "{irregularity}"', "seed = 1",
               "[wear]", 'law = "usfd"', "trips = 1", "[output]", 'folder = "out/y25_study"',
               "figures = false"]

@@ -3,7 +3,7 @@
 A **sweep file** (TOML) names the base case, the parameters (dotted case-file key paths, in the
 case file's units), the design, the summary fields to collect and the execution settings::
 
-    base_case = "../cases/ruebeland_s1002.toml"   # relative to the sweep file
+    base_case = "ruebeland_s1002.toml"            # relative to the sweep file
     name = "paper_12x6"                           # optional; default: the sweep file's stem
 
     [[parameters]]

@@ -20,7 +20,7 @@ from railwear.cases.run import run_case
 from railwear.hdf5 import ResultFileError
 
 ROOT = Path(__file__).resolve().parents[1]
-LINE = ROOT / "cases" / "lines" / "curve_r300.csv"
+LINE = ROOT / "railwear" / "examples" / "curve_r300.csv"
 WHEELS = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"]
 
 
@@ -308,7 +308,7 @@ def test_sweep_table_convention(tmp_path):
 def test_check_file_convention(tmp_path):
     from railwear.cases.checks import CheckResult, read_hdf5, write_hdf5
 
-    case = load_case(ROOT / "cases" / "cases" / "check_s1002.toml")
+    case = load_case(ROOT / "railwear" / "examples" / "check_s1002.toml")
     s = np.linspace(0.0, 100.0, 11)
     twist = CheckResult("twist", {"profile": "S1002", "max_y_over_q": 0.42, "shims_used": "standard",
                                   "shims_standard": {"1_mm": 2.0}, "message": None},
