@@ -25,7 +25,7 @@ def samples():
 
 @pytest.fixture(scope="module")
 def result(samples, prof):
-    return accumulate_wear(samples, prof)
+    return accumulate_wear(samples, prof, WearSettings(sampling="all"))
 
 
 def test_kernel_matches_numpy_reference(samples, prof, result):
@@ -57,7 +57,7 @@ def test_mass_balance(result):
 
 
 def test_chunking_and_threads_do_not_change_the_result(samples, prof, result):
-    r2 = accumulate_wear(samples, prof, WearSettings(chunk_patches=50), threads=1)
+    r2 = accumulate_wear(samples, prof, WearSettings(chunk_patches=50, sampling="all"), threads=1)
     np.testing.assert_allclose(r2.depth, result.depth, rtol=1e-12, atol=1e-14 * result.depth.max())
     np.testing.assert_allclose(r2.mass, result.mass, rtol=1e-12)
 

@@ -25,7 +25,7 @@ from railwear.contact.tangential import (BOUND_ELLIPTIC, BOUND_PARABOLIC, METHOD
 from railwear.wear.depth import (MAPPING_ARC, NOMINAL_RADIUS, ProfileGrid, WearModel, _interp_nb,
                         _mapping_code, deposit_strips_nb, strip_wear_nb)
 from railwear.wear.errors import WearError
-from railwear.wear.samples import WHEEL_NAMES, ContactSamples, wheel_sides
+from railwear.wear.samples import WHEEL_NAMES, ContactSamples, adaptive_records, all_records, wheel_sides
 
 __all__ = ["WearSettings", "WearResult", "accumulate_wear"]
 
@@ -45,6 +45,16 @@ class WearSettings:
     patch's lateral axis (and of creepage_y, spin) in the samples -- "track" (default: the
     track's lateral axis, left positive, so +y is the field side on left wheels and the flange
     side on right wheels) or "field" (field side positive on every wheel).
+
+    ``sampling``: which patches are solved -- "all" (every valid record) or "adaptive"
+    (:func:`wear.samples.adaptive_records`, the default): consecutive records of a wheel and
+    patch slot whose state stays within ``sampling_tolerance`` (relative, on N, a, b, creepages,
+    v, μ, cos δ), ``sampling_y_tolerance`` [m] (contact position on the wheel) and
+    ``sampling_spacing`` [m] (distance) of the group's first record share one patch solution
+    (the middle record's); each record still gets its wear at its own contact position, strip
+    width and distance. Groups also end at chunk boundaries (every ``chunk_patches`` records).
+    Defaults 0.1 / 1 mm / 1 m: wear areas within 0.4 % of "all" per wheel on the demo and the
+    5 km stretch (benchmarks/bench_wear.py), about half the patch solutions.
     """
 
     model: WearModel = field(default_factory=WearModel)
@@ -58,8 +68,20 @@ class WearSettings:
     grid: tuple = DEFAULT_WHEEL_GRID
     chunk_patches: int = 65536
     lateral_axis: str = "track"
+    sampling: str = "adaptive"
+    sampling_tolerance: float = 0.1
+    sampling_y_tolerance: float = 1.0e-3
+    sampling_spacing: float = 1.0
 
     def __post_init__(self):
+        if self.sampling not in ("all", "adaptive"):
+            raise WearError("sampling", f"must be 'all' or 'adaptive', got {self.sampling!r}")
+        for name, lo, hi in (("sampling_tolerance", 0.0, 0.5), ("sampling_y_tolerance", 0.0, 0.01),
+                             ("sampling_spacing", 0.0, 100.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    and lo <= v <= hi):
+                raise WearError(name, f"must be in [{lo:g}, {hi:g}], got {v!r}")
         if self.lateral_axis not in ("track", "field"):
             raise WearError("lateral_axis", f"must be 'track' or 'field', got {self.lateral_axis!r}")
         if not isinstance(self.model, WearModel):
@@ -92,7 +114,8 @@ class WearResult:
     surface [m]; ``area`` (n_wheels,) removed cross-section ∫W dσ [m²]; ``mass`` (n_wheels,)
     removed mass summed over the cells [kg]; ``lost_area`` (n_wheels,) area that fell outside the
     node grid [m²]; ``distance`` Σ v Δt [m]; ``n_patches`` valid records used; ``grids`` the
-    :class:`ProfileGrid` per wheel; ``wheel_names``.
+    :class:`ProfileGrid` per wheel; ``wheel_names``; ``n_evaluated`` patch solutions computed
+    (= ``n_patches`` with ``sampling = "all"``).
     """
 
     y: np.ndarray
@@ -104,6 +127,7 @@ class WearResult:
     n_patches: int
     grids: tuple
     wheel_names: tuple
+    n_evaluated: int = 0
 
     @property
     def area_mm2(self) -> np.ndarray:
@@ -133,11 +157,16 @@ def _patch_cells(a, b, N, cx, cy, sp, mu, G, nu, method_code, bound_code, px, py
 
 
 @njit(cache=True, parallel=True)
-def _wear_kernel(N, cx, cy, sp, a, b, mu, wy, ca, v, dt, wheel, sides, G, nu, method_code,
-                 bound_code, nx, ny, law_code, prm, density, radius, mapping_code, y_edges,
-                 sig_edges, nblk, depth_acc, mass_acc, lost_acc):
+def _wear_kernel(N, cx, cy, sp, a, b, mu, v, wheel, offsets, m_b, m_wy, m_ca, m_dist, m_f, sides,
+                 G, nu, method_code, bound_code, nx, ny, law_code, prm, density, radius,
+                 mapping_code, y_edges, sig_edges, nblk, depth_acc, mass_acc, lost_acc):
     """Accumulate node depth (nblk, n_wheels, n), mass and lost area (nblk, n_wheels) for m
-    patches (1-D input arrays); blocks are contiguous ranges of patches, one scratch set each."""
+    nodes (1-D inputs N ... v, wheel: the records whose patch is solved). Each member
+    ``offsets[g]:offsets[g+1]`` of node g (semi-axis ``m_b`` [m], contact position ``m_wy`` [m],
+    angle ``m_ca`` [rad], distance ``m_dist`` = v Δt [m], weight ``m_f``) receives ``m_f`` x the
+    node's wear per metre: strip j's worn area rate δ_j Δy (node) spread over the member's own
+    strip j (width 2 b/ny) at its own position, Eq. 6 with its own distance. Blocks are
+    contiguous ranges of nodes, one scratch set each."""
     m = N.shape[0]
     per = (m + nblk - 1) // nblk
     two_pi_r = 2.0 * math.pi * radius
@@ -150,6 +179,8 @@ def _wear_kernel(N, cx, cy, sp, a, b, mu, wy, ca, v, dt, wheel, sides, G, nu, me
         syv = np.empty(ny)
         sdx = np.empty(ny)
         sdep = np.empty(ny)
+        smem = np.empty(ny)
+        ymem = np.empty(ny)
         i0 = blk * per
         i1 = min(m, i0 + per)
         for k in range(i0, i1):
@@ -158,22 +189,32 @@ def _wear_kernel(N, cx, cy, sp, a, b, mu, wy, ca, v, dt, wheel, sides, G, nu, me
             dyv = 2.0 * b[k] / ny
             mass = strip_wear_nb(px, py, sx, sy, pz, sdx, dyv, v[k], law_code, prm, density, sdep)
             w = wheel[k]
-            step = v[k] * dt[k]
-            mass_acc[blk, w] += mass * step
-            if mass == 0.0:
-                continue
-            fac = step / two_pi_r
-            for j in range(ny):
-                sdep[j] *= fac
             side = sides[w]
-            if mapping_code == MAPPING_ARC:
-                centre = _interp_nb(wy[k], y_edges, sig_edges[w])
-                lost = deposit_strips_nb(syv, dyv, sdep, centre, 1.0, side, sig_edges[w],
-                                         depth_acc[blk, w])
-            else:
-                lost = deposit_strips_nb(syv, dyv, sdep, wy[k], math.cos(ca[k]), side, y_edges,
-                                         depth_acc[blk, w])
-            lost_acc[blk, w] += lost
+            for q in range(offsets[k], offsets[k + 1]):
+                step = m_dist[q] * m_f[q]
+                mass_acc[blk, w] += mass * step
+                if mass == 0.0 or step == 0.0:
+                    continue
+                if m_b[q] == b[k]:
+                    dym = dyv
+                    fac = step / two_pi_r
+                    for j in range(ny):
+                        smem[j] = sdep[j] * fac
+                        ymem[j] = syv[j]
+                else:
+                    dym = 2.0 * m_b[q] / ny
+                    fac = step / two_pi_r * dyv / dym
+                    for j in range(ny):
+                        smem[j] = sdep[j] * fac
+                        ymem[j] = -m_b[q] + (j + 0.5) * dym
+                if mapping_code == MAPPING_ARC:
+                    centre = _interp_nb(m_wy[q], y_edges, sig_edges[w])
+                    lost = deposit_strips_nb(ymem, dym, smem, centre, 1.0, side, sig_edges[w],
+                                             depth_acc[blk, w])
+                else:
+                    lost = deposit_strips_nb(ymem, dym, smem, m_wy[q], math.cos(m_ca[q]), side,
+                                             y_edges, depth_acc[blk, w])
+                lost_acc[blk, w] += lost
 
 
 def _grids(profiles, n_wheels, grid) -> tuple:
@@ -229,27 +270,40 @@ def accumulate_wear(samples: ContactSamples, profiles, settings: WearSettings | 
         per_sample = max(1, nw * samples.n_patch_max)
         step = max(1, st.chunk_patches // per_sample)
         n_used = 0
+        n_eval = 0
         for s0 in range(0, samples.n_samples, step):
             s1 = min(samples.n_samples, s0 + step)
-            vmask = samples.valid[s0:s1]
-            isamp, iwh, ipat = np.nonzero(vmask)
-            m = isamp.size
+            n_used += int(np.count_nonzero(samples.valid[s0:s1]))
+            sub = samples.subset(s0, s1)
+            if st.sampling == "all":
+                rs, rw, rp, offsets, mem_s, mem_f = all_records(sub.valid)
+            else:
+                rs, rw, rp, offsets, mem_s, mem_f = adaptive_records(
+                    sub, st.sampling_tolerance, st.sampling_y_tolerance, st.sampling_spacing)
+            m = rs.size
             if m == 0:
                 continue
-            n_used += m
+            n_eval += m
+            c = np.ascontiguousarray
 
             def take(name):
-                return np.ascontiguousarray(getattr(samples, name)[s0:s1][isamp, iwh, ipat])
+                return c(getattr(sub, name)[rs, rw, rp])
 
-            v = np.ascontiguousarray(samples.patch_speed(isamp + s0, iwh, ipat))
-            dtv = np.ascontiguousarray(samples.dt[s0:s1][isamp])
+            mem_w = np.repeat(rw, np.diff(offsets))
+            mem_p = np.repeat(rp, np.diff(offsets))
+
+            def mem(name):
+                return c(getattr(sub, name)[mem_s, mem_w, mem_p])
+
+            m_dist = c(sub.patch_speed(mem_s, mem_w, mem_p) * sub.dt[mem_s])
             nblk = max(1, min(64, m // 256))
             d_acc = np.zeros((nblk, nw, n))
             m_acc = np.zeros((nblk, nw))
             l_acc = np.zeros((nblk, nw))
             _wear_kernel(take("normal_force"), take("creepage_x"), take("creepage_y"),
-                         take("spin"), take("a"), take("b"), take("mu"), take("wheel_y"),
-                         take("contact_angle"), v, dtv, iwh.astype(np.int64), sides,
+                         take("spin"), take("a"), take("b"), take("mu"),
+                         c(sub.patch_speed(rs, rw, rp)), c(rw.astype(np.int64)), c(offsets),
+                         mem("b"), mem("wheel_y"), mem("contact_angle"), m_dist, c(mem_f), sides,
                          float(st.shear_modulus), float(st.poisson), _METHODS[st.method],
                          _BOUNDS[st.bound], nx, ny, st.model.law_code, prm,
                          float(st.model.density), float(st.nominal_radius),
@@ -262,4 +316,6 @@ def accumulate_wear(samples: ContactSamples, profiles, settings: WearSettings | 
     area = np.array([depth[w] @ grids[w].dsigma for w in range(nw)])
     names = WHEEL_NAMES if nw == len(WHEEL_NAMES) else tuple(f"wheel{i}" for i in range(nw))
     depth.setflags(write=False)
-    return WearResult(grids[0].y, depth, area, mass, lost, samples.distance, n_used, grids, names)
+    return WearResult(grids[0].y, depth, area, mass, lost, samples.distance, n_used, grids, names,
+                      n_eval)
+

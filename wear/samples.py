@@ -15,10 +15,12 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numba import njit
 
 from railwear.wear.errors import WearError
 
-__all__ = ["ContactSamples", "WHEEL_NAMES", "wheel_sides", "synthetic_samples"]
+__all__ = ["ContactSamples", "WHEEL_NAMES", "wheel_sides", "synthetic_samples", "adaptive_records",
+           "all_records"]
 
 #: units written as HDF5 attributes
 UNITS = dict(normal_force="N", creepage_x="-", creepage_y="-", spin="1/m", a="m", b="m",
@@ -221,6 +223,118 @@ class ContactSamples:
             else:
                 raise WearError(f.name, f"missing in HDF5 group {getattr(group, 'name', '?')}")
         return ContactSamples(**kw)
+
+
+# -- which records the wear model evaluates (sampling rules) -------------------------------------
+#
+# A rule returns *nodes*: valid records whose patch is solved (FaStrip/FASTSIM + wear law), each
+# with its *members*: (sample index, weight) pairs of records of the same wheel and patch slot
+# that receive ``weight`` x the node's wear per metre, deposited at the member's own contact
+# position and strip width and for the member's own distance v Δt. Result:
+# ``(node_s, node_w, node_p, offsets, mem_s, mem_f)``: the node's sample, wheel and patch index
+# (m,), member ranges ``offsets[g]:offsets[g+1]`` into ``mem_s`` (sample indices) and ``mem_f``
+# (weights). The weights of every record sum to 1.
+
+def all_records(valid):
+    """Rule ``sampling = "all"``: every valid record is a node, its own only member."""
+    node_s, node_w, node_p = np.nonzero(valid)
+    m = node_s.size
+    return (node_s, node_w, node_p, np.arange(m + 1, dtype=np.int64), node_s.astype(np.int64),
+            np.ones(m))
+
+
+@njit(cache=True)
+def _adaptive_nb(valid, N, cx, cy, sp, a, b, wy, ca, mu, v, dist, tol, y_tol, creep_floor,
+                 max_spacing, node_s, node_w, node_p, offsets, mem_s):
+    ns, nw, npat = valid.shape
+    m = 0
+    nm = 0
+    offsets[0] = 0
+    for w in range(nw):
+        for p in range(npat):
+            k = 0
+            while k < ns:
+                if not valid[k, w, p]:
+                    k += 1
+                    continue
+                # a new group starts at r; it grows while every channel stays within the
+                # tolerance of the group's first record and within max_spacing of distance
+                r = k
+                Nr, ar, br, yr, vr, mur = (N[r, w, p], a[r, w, p], b[r, w, p], wy[r, w, p],
+                                           v[r, w, p], mu[r, w, p])
+                cr = math.sqrt(ar * br)
+                g = math.sqrt(cx[r, w, p] ** 2 + cy[r, w, p] ** 2 + (cr * sp[r, w, p]) ** 2)
+                gt = tol * max(g, creep_floor)
+                cosr = math.cos(ca[r, w, p])
+                tot = dist[r, w, p]
+                e = r + 1
+                while e < ns and valid[e, w, p]:
+                    if (tot + dist[e, w, p] > max_spacing or abs(N[e, w, p] - Nr) > tol * Nr
+                            or abs(a[e, w, p] - ar) > tol * ar or abs(b[e, w, p] - br) > tol * br
+                            or abs(wy[e, w, p] - yr) > y_tol
+                            or abs(cx[e, w, p] - cx[r, w, p]) > gt
+                            or abs(cy[e, w, p] - cy[r, w, p]) > gt
+                            or cr * abs(sp[e, w, p] - sp[r, w, p]) > gt
+                            or abs(v[e, w, p] - vr) > tol * vr or abs(mu[e, w, p] - mur) > tol * mur
+                            or abs(math.cos(ca[e, w, p]) - cosr) > tol * cosr):
+                        break
+                    tot += dist[e, w, p]
+                    e += 1
+                # the node: the member at the middle of the group's distance
+                half = 0.5 * tot
+                acc = 0.0
+                q = r
+                for i in range(r, e):
+                    acc += dist[i, w, p]
+                    q = i
+                    if acc >= half:
+                        break
+                node_s[m] = q
+                node_w[m] = w
+                node_p[m] = p
+                for i in range(r, e):
+                    mem_s[nm] = i
+                    nm += 1
+                m += 1
+                offsets[m] = nm
+                k = e
+    return m
+
+
+def adaptive_records(samples: "ContactSamples", tolerance: float, y_tolerance: float,
+                     max_spacing: float, creep_floor: float = 1.0e-4):
+    """Rule ``sampling = "adaptive"``: groups of consecutive records with a slowly changing
+    contact state, one node each (format: see :func:`all_records`; all weights 1).
+
+    Per wheel and patch slot, consecutive valid records form one group while each stays within
+    ``max_spacing`` [m] of distance and within the tolerance of the group's first record in every
+    channel: relative ``tolerance`` on N, a, b, speed, μ and cos δ; ``|Δy_wheel| <= y_tolerance``
+    [m]; creepages ``|Δξ|, |Δη|, √(ab)|Δφ| <= tolerance · max(γ, creep_floor)`` with
+    ``γ = √(ξ² + η² + ab φ²)`` of the first record. The node (the solved patch) is the member at
+    the middle of the group's distance Σ v Δt; every member gets its wear per metre at its own
+    contact position, strip width and distance. A gap in contact, a step in any channel (steps
+    are kept) or the end of the samples closes a group.
+    """
+    shape = samples.valid.shape
+    valid = np.ascontiguousarray(samples.valid)
+    v = samples.speed if samples.speed.ndim == 3 else np.broadcast_to(samples.speed[:, None, None], shape)
+    v = np.ascontiguousarray(np.where(valid, v, 0.0))
+    dist = v * samples.dt[:, None, None]
+    c = np.ascontiguousarray
+    f = {name: c(np.where(valid, getattr(samples, name), 1.0))
+         for name in ("normal_force", "creepage_x", "creepage_y", "spin", "a", "b", "wheel_y",
+                      "contact_angle", "mu")}
+    nrec = int(np.count_nonzero(valid))
+    node_s = np.empty(nrec, np.int64)
+    node_w = np.empty(nrec, np.int64)
+    node_p = np.empty(nrec, np.int64)
+    offsets = np.empty(nrec + 1, np.int64)
+    mem_s = np.empty(nrec, np.int64)
+    m = _adaptive_nb(valid, f["normal_force"], f["creepage_x"], f["creepage_y"], f["spin"], f["a"],
+                     f["b"], f["wheel_y"], f["contact_angle"], f["mu"], v, dist, float(tolerance),
+                     float(y_tolerance), float(creep_floor), float(max_spacing), node_s, node_w,
+                     node_p, offsets, mem_s)
+    return node_s[:m], node_w[:m], node_p[:m], offsets[:m + 1], mem_s, np.ones(nrec)
 
 
 def synthetic_samples(n_samples: int, n_wheels: int = 8, n_patch_max: int = 3, *, seed: int = 0,
