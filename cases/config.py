@@ -532,6 +532,27 @@ class WearSection(BaseModel):
         description="If true, a trip is out and back: the stretch is run in its direction and then "
                     "back in the opposite one (wagon turned, as the lime trains). Default false. "
                     "→ case.wear.round_trip")
+    sampling: Literal["all", "adaptive"] = Field(
+        "adaptive",
+        description="Which recorded contact patches the wear post-processing solves: 'all' (every "
+                    "one) or 'adaptive' (consecutive patches of a wheel whose state stays within "
+                    "the sampling tolerances share one FaStrip solution, each keeping its own "
+                    "contact position and distance; wear areas within 0.4 % of 'all' per wheel on "
+                    "the demo and a 5 km stretch at about half the cost). Default 'adaptive'. "
+                    "→ case.wear.sampling")
+    sampling_tolerance: float = Field(
+        0.1, ge=0.0, le=0.5,
+        description="Relative tolerance of the adaptive sampling on normal force, semi-axes, "
+                    "creepages, speed, friction and cos(contact angle) [-], in [0, 0.5]. Default "
+                    "0.1. → case.wear.sampling_tolerance")
+    sampling_y_tolerance_mm: float = Field(
+        1.0, ge=0.0, le=10.0,
+        description="Tolerance of the adaptive sampling on the contact position on the wheel [mm], "
+                    "in [0, 10]. Default 1. → case.wear.sampling_y_tolerance [m]")
+    sampling_spacing_m: float = Field(
+        1.0, gt=0.0, le=100.0,
+        description="Longest track distance that shares one patch solution in the adaptive "
+                    "sampling [m], in (0, 100]. Default 1. → case.wear.sampling_spacing [m]")
 
     @model_validator(mode="after")
     def _one_mileage(self) -> "WearSection":
@@ -678,6 +699,10 @@ class WearCase:
     mileage: float | None       #: total distance [m], or None (then trips, or one trip)
     trips: int | None           #: number of trips, or None
     round_trip: bool            #: a trip is out and back
+    sampling: str = "adaptive"  #: 'all' | 'adaptive' (patches solved by the wear model)
+    sampling_tolerance: float = 0.1     #: relative tolerance of the adaptive sampling [-]
+    sampling_y_tolerance: float = 1e-3  #: contact-position tolerance [m]
+    sampling_spacing: float = 1.0       #: longest distance sharing one patch solution [m]
 
 
 @dataclass(frozen=True)
@@ -761,7 +786,10 @@ class Case:
                                 creep_law=c.creep_law, method=c.method),
             wear=WearCase(law=we.law, step=we.step_mm * 1e-3, smoothing_fraction=we.smoothing_fraction,
                           mileage=None if we.mileage_km is None else we.mileage_km * 1e3,
-                          trips=we.trips, round_trip=we.round_trip),
+                          trips=we.trips, round_trip=we.round_trip, sampling=we.sampling,
+                          sampling_tolerance=we.sampling_tolerance,
+                          sampling_y_tolerance=we.sampling_y_tolerance_mm * 1e-3,
+                          sampling_spacing=we.sampling_spacing_m),
             solver=SolverCase(step=so.step_s, spectral_radius=so.spectral_radius),
             output=OutputCase(folder=Path(o.folder), sample_every=o.sample_every_m,
                               thin_samples=o.thin_samples, figures=o.figures),

@@ -180,7 +180,10 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         model = WearModel(law="usfd", usfd=UsfdParams(variant="continuous"))
     wmethod, wbound = wear_method(case.contact.method)
     wsettings = WearSettings(model=model, method=wmethod, bound=wbound,
-                             cells=tuple(case.contact.grid))
+                             cells=tuple(case.contact.grid), sampling=case.wear.sampling,
+                             sampling_tolerance=case.wear.sampling_tolerance,
+                             sampling_y_tolerance=case.wear.sampling_y_tolerance,
+                             sampling_spacing=case.wear.sampling_spacing)
     bar = None
     if not quiet:
         from tqdm import tqdm

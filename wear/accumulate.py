@@ -77,7 +77,7 @@ class WearSettings:
         if self.sampling not in ("all", "adaptive"):
             raise WearError("sampling", f"must be 'all' or 'adaptive', got {self.sampling!r}")
         for name, lo, hi in (("sampling_tolerance", 0.0, 0.5), ("sampling_y_tolerance", 0.0, 0.01),
-                             ("sampling_spacing", 0.0, 100.0)):
+                             ("sampling_spacing", 1e-9, 100.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
                     and lo <= v <= hi):
