@@ -40,7 +40,8 @@ def fresh_venv(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("pkg")
     _NUMBA_CACHE["dir"] = str(tmp / "numba-cache")
     wheels = tmp / "wheels"
-    _run([sys.executable, "-m", "pip", "wheel", ROOT, "--no-deps", "-q", "-w", wheels], tmp)
+    # no build isolation: setuptools and wheel come from the test extra, nothing is downloaded
+    _run([sys.executable, "-m", "pip", "wheel", ROOT, "--no-deps", "--no-build-isolation", "-q", "-w", wheels], tmp)
     (wheel,) = wheels.glob("railwear-*.whl")
     venv = tmp / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], tmp)
@@ -67,10 +68,20 @@ def test_only_railwear_is_installed(fresh_venv):
     assert Path(file).is_relative_to(site) and version != "0+unknown" and ok == "True"
 
 
-def test_console_script_and_a_shipped_case_run(fresh_venv, tmp_path):
+def test_console_script_and_package_data(fresh_venv, tmp_path):
     venv, py, site, wheel, _, _ = fresh_venv
     p = _run([venv / "bin" / "railwear", "--help"], tmp_path)
     assert "usage: railwear" in p.stdout and "run" in p.stdout
+    p = _run([venv / "bin" / "railwear", "examples", "--copy", tmp_path / "ex"], tmp_path)
+    assert {"demo_short.toml", "ruebeland.csv", "paper_12x6.toml"} <= {f.name for f in (tmp_path / "ex").iterdir()}
+
+
+@pytest.mark.skipif(not os.environ.get("RAILWEAR_TEST_INSTALLED_RUN"),
+                    reason="set RAILWEAR_TEST_INSTALLED_RUN=1: the installed copy's kernels compile afresh "
+                           "(~3 min); the same case runs from the copied examples in "
+                           "test_a_copied_example_runs")
+def test_a_shipped_case_runs_from_the_installed_package(fresh_venv, tmp_path):
+    venv, py, site, wheel, _, _ = fresh_venv
     # a shipped case (package data of the installed package, wherever the examples live)
     case = next((site / "railwear").rglob("test_curve.toml"))
     out = tmp_path / "out"
@@ -83,3 +94,18 @@ def test_console_script_and_a_shipped_case_run(fresh_venv, tmp_path):
     status, n_it, mileage, worn, file = p.stdout.split()
     assert (status, n_it, worn) == ("complete", "1", "True") and abs(int(mileage) - 60) <= 2
     assert Path(file).is_relative_to(site)
+
+
+def test_a_copied_example_runs(tmp_path):
+    """``railwear examples --copy`` then a shipped case (60 m of the R 300 m test curve) runs from
+    the copy and its result opens (the installed-package variant above is opt-in)."""
+    from railwear.cases.cli import main
+
+    assert main(["-q", "examples", "--copy", str(tmp_path / "ex")]) == 0
+    out = tmp_path / "out"
+    assert main(["-q", "run", str(tmp_path / "ex" / "test_curve.toml"), "--stretch", "0:0.06", "--out", str(out)]) == 0
+    import railwear
+
+    (h5,) = out.glob("*.h5")
+    r = railwear.open_result(h5)
+    assert r.meta.status == "complete" and r.wear.total_area.sum() > 0

@@ -283,7 +283,7 @@ def test_mapping_round_trip(tmp_path):
 def test_sweep_table_convention(tmp_path):
     from railwear.cases.sweep import RunRecord, expand, load_sweep, read_table_h5, write_tables
 
-    sw = load_sweep(ROOT / "cases" / "sweeps" / "demo_3x2.toml")
+    sw = load_sweep(ROOT / "railwear" / "examples" / "demo_3x2.toml")
     sw = dataclasses.replace(sw, folder=tmp_path)
     specs = expand(sw)[:3]
     recs = [RunRecord(sp, "complete" if i != 1 else "failed", "" if i != 1 else "DerailmentError: x",

@@ -266,28 +266,43 @@ def test_sweep_with_stability_check_column_and_resume(tmp_path):
 
 
 def test_failed_runs_are_recorded_and_others_complete(tmp_path):
-    sw = load_sweep(_sweep(tmp_path, f"""
+    """A run that fails in the dynamics (laden on a 1400 mm gauge, narrower than the wheelset's
+    flange spacing: it derails at once) is recorded failed with its reason; the others complete. (Values the case schema
+    rejects never reach a run: the sweep is refused at load time.)"""
+    sw = load_sweep(_sweep(tmp_path, """
 [[parameters]]
 path = "wheel.a"
-values = [1.0, 1.2, 1.0]
+values = [1.0, 1.0, 1.02]
 [[parameters]]
-path = "line.file"
-values = ["{LINE.as_posix()}", "{LINE.as_posix()}", "missing_line.csv"]
+path = "track.gauge_mm"
+values = [1435.0, 1400.0, 1435.0]
 [design]
 kind = "list"
+[overrides.vehicle]
+load = "laden"
 """))
     res = run_sweep(sw, serial=True, progress=False)
     st = [r.status for r in res.records]
-    assert st == ["complete", "failed", "failed"]
-    r1, r2 = res.records[1], res.records[2]
-    assert "ConfigError" in r1.reason and "wheel.a" in r1.reason
-    assert "ConfigError" in r2.reason and "line.file" in r2.reason and "missing_line.csv" in r2.reason
+    assert st == ["complete", "failed", "complete"]
+    r1 = res.records[1]
+    assert "DerailmentError" in r1.reason
     assert math.isnan(r1.outputs["total_wear_area_mm2"]) and res.records[0].outputs["total_wear_area_mm2"] > 0
     h5 = read_table_h5(res.tables[1])
     assert h5["status"] == st and h5["reason"][1] == r1.reason
     sur = res.tables[2].read_text().splitlines()
-    assert len(sur) == 2  # header + the complete run (numbers only: line.file is not a column)
-    assert sur[0] == "a,total_wear_area_mm2,mileage_km"
+    assert len(sur) == 3  # header + the two complete runs
+    assert sur[0] == "a,gauge_mm,total_wear_area_mm2,mileage_km"
+
+
+def test_missing_line_file_of_a_run_is_refused_at_load(tmp_path):
+    with pytest.raises(SweepError, match=r"parameters\[0\]\.values: run 2: .*missing_line.csv"):
+        load_sweep(_sweep(tmp_path, f"""
+[[parameters]]
+path = "line.file"
+values = ["{LINE.as_posix()}", "missing_line.csv"]
+[design]
+kind = "list"
+"""))
 
 
 def test_crash_is_retried_then_recorded(tmp_path, monkeypatch):
