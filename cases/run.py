@@ -88,15 +88,20 @@ def wagon(case):
 
 
 def _straight_start(line, s0: float) -> float:
-    """Largest chainage ≤ s0 from which the next 20 m are straight (the wagon starts on a
-    straight; a stretch beginning in a curve gets a lead-in)."""
-    s = np.arange(line.s_start, s0 + 1e-9, 1.0)[::-1]
-    kap = np.abs(line.track.at(s).curvature)
-    for si, k in zip(s, kap):
-        ahead = np.abs(line.track.at(np.linspace(si, si + 20.0, 21)).curvature)
-        if np.all(ahead < 1e-6):
-            return float(si)
-    return float(line.s_start)
+    """Largest chainage ≤ s0 (on the 1 m grid from the line start) from which the next 20 m are
+    straight (the wagon starts on a straight; a stretch beginning in a curve gets a lead-in).
+    One vectorised track query: |κ| < 1e-6 at the 21 grid points of each 20 m window."""
+    n = int(math.floor((s0 + 1e-9 - line.s_start) / 1.0)) + 1
+    if n <= 0:
+        return float(line.s_start)
+    grid = line.s_start + np.arange(n + 20, dtype=float)
+    inside = grid <= line.s_end + 1e-9 * max(1.0, abs(line.s_end))
+    ok = np.zeros(grid.size, bool)
+    ok[inside] = np.abs(line.track.at(np.minimum(grid[inside], line.s_end)).curvature) < 1e-6
+    bad = np.concatenate(([0], np.cumsum(~ok)))
+    straight = (bad[21:21 + n] - bad[:n]) == 0        # window [j, j + 20] all straight
+    hits = np.flatnonzero(straight)
+    return float(grid[hits[-1]]) if hits.size else float(line.s_start)
 
 
 @dataclass

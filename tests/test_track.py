@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,3 +170,77 @@ def test_query_outside_track():
     assert ei.value.field == "s"
     with pytest.raises(TrackError):
         tr.at(float("nan"))
+
+
+# ---- the compiled centreline against the former per-segment numpy integration (issue 15) ------
+def _old_centreline(tr, x0, y0, psi0, ds_max=25.0, dpsi_max=0.1):
+    """The centreline integration as it was before issue 15 (Python loop over the segments,
+    numpy per segment); returns (psi0 per segment, knot s, t, x, y, end pose)."""
+    from railwear.wagon_model.track import _GL_W, _GL_X
+
+    L, k0, k1 = tr._L, tr._k0, tr._k1
+    psi_start = np.empty(L.size)
+
+    def heading(i, t):
+        return psi_start[i] + k0[i] * t + (k1[i] - k0[i]) * t * t / (2.0 * L[i])
+
+    kn_s, kn_t, kn_x, kn_y = [], [], [], []
+    x, y, psi = x0, y0, psi0
+    for i in range(L.size):
+        psi_start[i] = psi
+        dpsi = L[i] * max(abs(k0[i]), abs(k1[i]))
+        m = max(1, int(math.ceil(L[i] / ds_max)), int(math.ceil(dpsi / dpsi_max)))
+        t = np.linspace(0.0, L[i], m + 1)
+        half = 0.5 * (t[1:] - t[:-1])
+        tau = (0.5 * (t[:-1] + t[1:]))[:, None] + half[:, None] * _GL_X
+        ps = heading(i, tau)
+        dx, dy = half * (np.cos(ps) @ _GL_W), half * (np.sin(ps) @ _GL_W)
+        xs = x + np.concatenate(([0.0], np.cumsum(dx)))
+        ys = y + np.concatenate(([0.0], np.cumsum(dy)))
+        kn_s.append(tr._s0[i] + t[:-1]); kn_t.append(t[:-1]); kn_x.append(xs[:-1]); kn_y.append(ys[:-1])
+        x, y, psi = xs[-1], ys[-1], float(heading(i, L[i]))
+    return psi_start, *(np.concatenate(v) for v in (kn_s, kn_t, kn_x, kn_y)), (x, y, psi)
+
+
+def _ruebeland():
+    import railwear.cases
+    from railwear.cases.line import load_line
+
+    return load_line(Path(railwear.cases.__file__).parent / "lines" / "ruebeland.csv")
+
+
+def test_centreline_identical_to_former_integration_on_the_ruebeland_line():
+    """Compiled centreline = the former loop within 1e-9 m on the 15.7 km curvy line, on its
+    mirrored 2 m sample (7 900 generic segments, as the reverse run builds it at 0.05 m) and on a stretch
+    that starts in a curve at a rotated pose."""
+    line = _ruebeland()
+    tr = line.track
+    sub = line.stretch(6123.4, 9876.5).track
+    tab = tr.sample(2.0)
+    rev = Track.from_samples(tab["s"][-1] - tab["s"][::-1] + tab["s"][0], -tab["curvature"][::-1],
+                             -tab["superelevation"][::-1], x0=12.5, y0=-7.0, heading0=2.0)
+    for t in (tr, sub, rev):
+        psi0, kn_s, kn_t, kn_x, kn_y, end = _old_centreline(t, t.at(t.s_start).x, t.at(t.s_start).y,
+                                                            t._psi0[0])
+        assert t._kn_x.size == kn_x.size
+        np.testing.assert_allclose(t._psi0, psi0, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(t._kn_s, kn_s)
+        np.testing.assert_array_equal(t._kn_t, kn_t)
+        np.testing.assert_allclose(t._kn_x, kn_x, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(t._kn_y, kn_y, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(t.end_pose, end, rtol=0, atol=1e-9)
+    assert tr.length > 15_000.0 and rev.segments[0].kind == "generic" and len(rev.segments) == tab["s"].size - 1
+    # at its nodes the from_samples track is the mirrored layout it was sampled from
+    s_rev = tab["s"][-1] - tab["s"][::-1] + tab["s"][0]
+    np.testing.assert_allclose(rev.at(s_rev).curvature, -tab["curvature"][::-1], atol=1e-12)
+    np.testing.assert_allclose(rev.at(s_rev).superelevation, -tab["superelevation"][::-1], atol=1e-12)
+
+
+def test_from_samples_rejects_bad_nodes_with_one_line_errors():
+    s = np.array([0.0, 10.0, 20.0])
+    with pytest.raises(TrackError, match="finite"):
+        Track.from_samples(s, np.array([0.0, np.nan, 0.0]), np.zeros(3))
+    with pytest.raises(TrackError, match="min_radius"):
+        Track.from_samples(s, np.array([0.0, 1 / 20.0, 0.0]), np.zeros(3))
+    with pytest.raises(TrackError, match=r"segments\[1\]\.superelevation_start|exceeds"):
+        Track.from_samples(s, np.zeros(3), np.array([0.0, 0.0, 0.5]))

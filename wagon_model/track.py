@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .errors import TrackError
 
@@ -42,6 +43,47 @@ GAUGE_WIDENING_COEFF = 2.0     #: c_w = 0.02 m · 100 m [m²], ΔG = c_w/R — [
 CANT_BASE = 1.5                #: contact-point base for u ↔ cant angle [m] — [L: brief §2.2]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+
+
+@njit(cache=True)
+def _centreline_nb(L, k0, k1, m, first, x0, y0, psi0, gl_x, gl_w, psi_start, kn_t, kn_x, kn_y):
+    """Centreline integration along all segments (the loop of the former per-segment numpy
+    code, same operations in the same order): segment i starts at heading ``psi_start[i]``
+    (filled) and is cut into ``m[i]`` equal sub-intervals whose start knots (local t, x, y) go to
+    ``kn_*[first[i] + j]``; ∫(cos ψ, sin ψ) dt per sub-interval by Gauss–Legendre (``gl_x``,
+    ``gl_w`` on [−1, 1]) with the exact quadratic heading. Returns the end pose (x, y, ψ)."""
+    x, y, psi = x0, y0, psi0
+    ng = gl_x.size
+    for i in range(L.size):
+        Li = L[i]
+        a, dk = k0[i], k1[i] - k0[i]
+        psi_start[i] = psi
+        mi = m[i]
+        step = Li / mi
+        accx = 0.0
+        accy = 0.0
+        for j in range(mi):
+            ta = j * step
+            tb = Li if j == mi - 1 else (j + 1) * step
+            half = 0.5 * (tb - ta)
+            mid = 0.5 * (ta + tb)
+            cx = 0.0
+            cy = 0.0
+            for g in range(ng):
+                tau = mid + half * gl_x[g]
+                ps = psi + a * tau + dk * tau * tau / (2.0 * Li)
+                cx += math.cos(ps) * gl_w[g]
+                cy += math.sin(ps) * gl_w[g]
+            k = first[i] + j
+            kn_t[k] = ta
+            kn_x[k] = x + accx
+            kn_y[k] = y + accy
+            accx += half * cx
+            accy += half * cy
+        x = x + accx
+        y = y + accy
+        psi = psi + a * Li + dk * Li * Li / (2.0 * Li)
+    return x, y, psi
 
 
 def _fin(name: str, x) -> float:
@@ -183,18 +225,9 @@ class Track:
         for i, sg in enumerate(segs):
             if not isinstance(sg, Segment):
                 raise TrackError(f"must be a Segment, got {type(sg).__name__}", f"segments[{i}]")
-        self.nominal_gauge = self._pos("nominal_gauge", nominal_gauge)
-        self.gauge_widening_coeff = _fin("gauge_widening_coeff", gauge_widening_coeff)
-        if self.gauge_widening_coeff < 0.0:
-            raise TrackError("must be >= 0 m²", "gauge_widening_coeff")
-        self.cant_base = self._pos("cant_base", cant_base)
-        self.min_radius = self._pos("min_radius", min_radius)
-        self.max_superelevation = self._pos("max_superelevation", max_superelevation)
-        if self.max_superelevation >= self.cant_base:
-            raise TrackError("must be smaller than cant_base", "max_superelevation")
-        tol = _fin("superelevation_tolerance", superelevation_tolerance)
-        s_start, x0, y0, heading0 = (_fin(n, v) for n, v in
-                                     (("s_start", s_start), ("x0", x0), ("y0", y0), ("heading0", heading0)))
+        self._init_settings(inclination, nominal_gauge, gauge_widening_coeff, cant_base, min_radius,
+                            max_superelevation, superelevation_tolerance, s_start, x0, y0, heading0)
+        tol, inclination, s_start, x0, y0, heading0 = self._settings
 
         n = len(segs)
         k0 = [sg.curvature_start for sg in segs]
@@ -214,8 +247,39 @@ class Track:
                         raise TrackError(f"{what} at the end cannot be taken from a neighbour",
                                          f"segments[{i}].{what}_end")
                     end[i] = start[i + 1]
+        self._segments = tuple(segs)
+        self._setup(np.array([sg.length for sg in segs], float), np.array(k0, float), np.array(k1, float),
+                    np.array(u0, float), np.array(u1, float), tol, inclination, s_start, x0, y0, heading0)
+
+    def _init_settings(self, inclination=1.0 / 40.0, nominal_gauge: float = NOMINAL_GAUGE,
+                       gauge_widening_coeff: float = GAUGE_WIDENING_COEFF, cant_base: float = CANT_BASE,
+                       min_radius: float = 50.0, max_superelevation: float = 0.2,
+                       superelevation_tolerance: float = 1e-6, s_start: float = 0.0, x0: float = 0.0,
+                       y0: float = 0.0, heading0: float = 0.0):
+        """Check and store the scalar settings (``__init__`` arguments after ``segments``)."""
+        self.nominal_gauge = self._pos("nominal_gauge", nominal_gauge)
+        self.gauge_widening_coeff = _fin("gauge_widening_coeff", gauge_widening_coeff)
+        if self.gauge_widening_coeff < 0.0:
+            raise TrackError("must be >= 0 m²", "gauge_widening_coeff")
+        self.cant_base = self._pos("cant_base", cant_base)
+        self.min_radius = self._pos("min_radius", min_radius)
+        self.max_superelevation = self._pos("max_superelevation", max_superelevation)
+        if self.max_superelevation >= self.cant_base:
+            raise TrackError("must be smaller than cant_base", "max_superelevation")
+        tol = _fin("superelevation_tolerance", superelevation_tolerance)
+        pose = tuple(_fin(n, v) for n, v in
+                     (("s_start", s_start), ("x0", x0), ("y0", y0), ("heading0", heading0)))
+        self._settings = (tol, inclination) + pose
+
+    def _setup(self, L, k0, k1, u0, u1, tol, inclination, s_start, x0, y0, heading0):
+        """Check the segment arrays (vectorised; the first bad segment is reported as the
+        per-segment loop did) and build the centreline."""
         kmax = 1.0 / self.min_radius
-        for i in range(n):
+        bad = ((np.abs(k0) > kmax * (1 + 1e-12)) | (np.abs(k1) > kmax * (1 + 1e-12))
+               | (np.abs(u0) > self.max_superelevation) | (np.abs(u1) > self.max_superelevation))
+        bad[1:] |= np.abs(u0[1:] - u1[:-1]) > tol
+        if bad.any():
+            i = int(np.argmax(bad))
             for name, v in (("curvature_start", k0[i]), ("curvature_end", k1[i])):
                 if abs(v) > kmax * (1 + 1e-12):
                     raise TrackError(f"|radius| {1 / abs(v):g} m is below min_radius {self.min_radius:g} m",
@@ -224,19 +288,26 @@ class Track:
                 if abs(v) > self.max_superelevation:
                     raise TrackError(f"|u| = {abs(v):g} m exceeds max_superelevation "
                                      f"{self.max_superelevation:g} m", f"segments[{i}].{name}")
-            if i > 0 and abs(u0[i] - u1[i - 1]) > tol:
-                raise TrackError(f"superelevation jumps from {u1[i - 1]:g} m to {u0[i]:g} m "
-                                 "(insert a ramp/clothoid)", f"segments[{i}].superelevation_start")
-
-        self.segments = tuple(segs)
-        self._L = np.array([sg.length for sg in segs])
+            raise TrackError(f"superelevation jumps from {u1[i - 1]:g} m to {u0[i]:g} m "
+                             "(insert a ramp/clothoid)", f"segments[{i}].superelevation_start")
+        self._L = L
         self._s0 = s_start + np.concatenate(([0.0], np.cumsum(self._L)[:-1]))
-        self._k0, self._k1 = np.array(k0, float), np.array(k1, float)
-        self._u0, self._u1 = np.array(u0, float), np.array(u1, float)
+        self._k0, self._k1 = k0, k1
+        self._u0, self._u1 = u0, u1
         self.s_start = s_start
         self.s_end = float(s_start + self._L.sum())
         self._build_centreline(x0, y0, heading0)
         self._set_inclination(inclination)
+
+    @property
+    def segments(self) -> tuple:
+        """The :class:`Segment` s of the track (with the neighbour values filled in for a track
+        built :meth:`from_samples`, made on first use)."""
+        if self._segments is None:
+            self._segments = tuple(Segment("generic", L, a, b, c, d) for L, a, b, c, d in
+                                   zip(self._L.tolist(), self._k0.tolist(), self._k1.tolist(),
+                                       self._u0.tolist(), self._u1.tolist()))
+        return self._segments
 
     # ---- construction helpers -----------------------------------------------------------
     @staticmethod
@@ -261,9 +332,18 @@ class Track:
             raise TrackError("curvature and superelevation must have the shape of s", "curvature")
         if not np.all(np.isfinite(s)) or np.any(np.diff(s) <= 0.0):
             raise TrackError("must be finite and strictly increasing", "s")
-        segs = [Segment("generic", s[i + 1] - s[i], k[i], k[i + 1], u[i], u[i + 1]) for i in range(s.size - 1)]
+        if not (np.all(np.isfinite(k)) and np.all(np.isfinite(u))):
+            raise TrackError("curvature and superelevation must be finite", "curvature")
         kwargs.setdefault("s_start", float(s[0]))
-        return cls(segs, **kwargs)
+        # the nodes' intervals are generic segments, built as arrays (a survey table or the
+        # mirrored sample of a line has 10^5 of them; Segment objects are made only on demand)
+        self = cls.__new__(cls)
+        self._init_settings(**kwargs)
+        tol, incl, s_start, x0, y0, heading0 = self._settings
+        self._segments = None
+        self._setup(np.diff(s), k[:-1].copy(), k[1:].copy(), u[:-1].copy(), u[1:].copy(), tol, incl,
+                    s_start, x0, y0, heading0)
+        return self
 
     def _heading_local(self, i, t):
         """Heading at local coordinate t of segment(s) i (vectorised)."""
@@ -281,29 +361,22 @@ class Track:
         return dx, dy
 
     def _build_centreline(self, x0, y0, psi0, ds_max=25.0, dpsi_max=0.1):
-        n = len(self._L)
-        self._psi0 = np.empty(n)
-        kn_s, kn_seg, kn_t, kn_x, kn_y = [], [], [], [], []
-        x, y, psi = x0, y0, psi0
-        for i in range(n):
-            L = self._L[i]
-            self._psi0[i] = psi
-            dpsi = L * max(abs(self._k0[i]), abs(self._k1[i]))
-            m = max(1, int(math.ceil(L / ds_max)), int(math.ceil(dpsi / dpsi_max)))
-            t = np.linspace(0.0, L, m + 1)
-            dx, dy = self._integrate(np.full(m, i), t[:-1], t[1:])
-            xs = x + np.concatenate(([0.0], np.cumsum(dx)))
-            ys = y + np.concatenate(([0.0], np.cumsum(dy)))
-            kn_s.append(self._s0[i] + t[:-1]); kn_seg.append(np.full(m, i)); kn_t.append(t[:-1])
-            kn_x.append(xs[:-1]); kn_y.append(ys[:-1])
-            x, y = xs[-1], ys[-1]
-            psi = float(self._heading_local(i, L))
-        self._kn_s = np.concatenate(kn_s)
-        self._kn_seg = np.concatenate(kn_seg)
-        self._kn_t = np.concatenate(kn_t)
-        self._kn_x = np.concatenate(kn_x)
-        self._kn_y = np.concatenate(kn_y)
-        self.end_pose = (float(x), float(y), float(psi))
+        """Knots of the centreline: each segment cut into ``m = max(1, ⌈L/ds_max⌉, ⌈Δψ/dpsi_max⌉)``
+        sub-intervals, (x, y) at their starts (compiled loop, :func:`_centreline_nb`)."""
+        L = self._L
+        dpsi = L * np.maximum(np.abs(self._k0), np.abs(self._k1))
+        m = np.maximum(1, np.maximum(np.ceil(L / ds_max), np.ceil(dpsi / dpsi_max))).astype(np.int64)
+        first = np.concatenate(([0], np.cumsum(m)[:-1])).astype(np.int64)
+        self._psi0 = np.empty(L.size)
+        n_kn = int(m.sum())
+        self._kn_t = np.empty(n_kn)
+        self._kn_x = np.empty(n_kn)
+        self._kn_y = np.empty(n_kn)
+        end = _centreline_nb(L, self._k0, self._k1, m, first, float(x0), float(y0), float(psi0),
+                             _GL_X, _GL_W, self._psi0, self._kn_t, self._kn_x, self._kn_y)
+        self._kn_seg = np.repeat(np.arange(L.size), m)
+        self._kn_s = self._s0[self._kn_seg] + self._kn_t
+        self.end_pose = (float(end[0]), float(end[1]), float(end[2]))
 
     def _set_inclination(self, inclination):
         if isinstance(inclination, (tuple, list)) and len(inclination) == 2:
