@@ -27,9 +27,13 @@ s_y, s_p) (tractions scale with mu p0, flexibilities with a/G), so one table per
 covers all loads, sizes, moduli and friction coefficients. Point symmetry
 ``F(-s) = -F(s)`` halves the table (s_x >= 0 stored). Multilinear interpolation is a convex
 combination of node values, so ``|F| <= mu N`` holds exactly wherever it holds at the nodes.
-The table takes ~3-5 s to build (once per Poisson ratio and process, parallel numba; it is never
-stored on disk, so a changed FaStrip always gives a rebuilt table; compiled code is cached by a hash
-of all kernel sources, :mod:`contact._numba_cache`).
+The table takes ~3-7 s to build (parallel numba), so it is built once per Poisson ratio and
+stored on disk like the compiled code (:mod:`contact._numba_cache`):
+``~/.cache/railwear/creep-table-<hash>.npz`` (``XDG_CACHE_HOME`` respected), the hash over the
+table's inputs (Poisson ratio, grid, FaStrip grid) and the sources of all of ``contact/`` (a
+changed FaStrip gives a new file name, hence a rebuilt table). The file is written to a temporary
+name and renamed (concurrent workers never read half a file) and carries a SHA-256 of the table:
+a damaged or foreign file is rebuilt, never trusted.
 
 Issue 14 (FaStrip corrected: the strip-theory slip zone at the traction bound): the table follows
 the corrected FaStrip; 33 instead of 25 spin-angle nodes, because FaStrip now steps by a few % of
@@ -48,8 +52,12 @@ wheel, spin in 1/m, rolling in +x). Public: :func:`creep_forces` (validated, arr
 """
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import tempfile
 import threading
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -108,9 +116,79 @@ def _build_table(poisson: float) -> np.ndarray:
     return tab
 
 
+CACHE_FORMAT = 1      #: version of the cache file layout (part of the hash)
+CACHE_KEEP = 8        #: creep-table files of other source versions kept in the cache folder
+
+
+def _table_key(poisson: float) -> str:
+    """Hash of what the table depends on: its inputs and the sources of ``contact/``."""
+    h = hashlib.sha256()
+    h.update(repr((CACHE_FORMAT, poisson, N_AB, N_T, N_ANG, N_BETA, AB_MIN, AB_MAX, TABLE_GRID,
+                   _S_INF, _RHO_LIN)).encode())
+    for f in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def cache_path(poisson: float) -> Path:
+    """The cache file of the table for ``poisson`` (see the module docstring)."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "railwear" / f"creep-table-{_table_key(round(float(poisson), 6))[:20]}.npz"
+
+
+def _shape() -> tuple:
+    return (N_AB, N_T, N_ANG, N_BETA, 3)
+
+
+def _load_cached(path: Path, key: str) -> np.ndarray | None:
+    """The table in ``path`` if the file is complete and its own (key, shape, SHA-256, finite),
+    else None."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["key"]) != key:
+                return None
+            tab = np.array(z["table"], dtype=np.float64)
+            digest = str(z["sha256"])
+    except Exception:   # missing, truncated, not a zip, a field missing: rebuild
+        return None
+    if tab.shape != _shape() or not np.all(np.isfinite(tab)):
+        return None
+    if hashlib.sha256(np.ascontiguousarray(tab).tobytes()).hexdigest() != digest:
+        return None
+    tab.setflags(write=False)
+    return tab
+
+
+def _store(path: Path, key: str, tab: np.ndarray) -> None:
+    """Write the table atomically (temporary file in the same folder, then ``os.replace``);
+    an unwritable cache folder is not an error (the table is simply rebuilt next time)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".part")
+    except OSError:
+        return
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, key=np.array(key), table=tab,
+                     sha256=np.array(hashlib.sha256(np.ascontiguousarray(tab).tobytes()).hexdigest()))
+        os.replace(tmp, path)
+    except OSError:
+        Path(tmp).unlink(missing_ok=True)
+        return
+    try:   # prune the files of other source versions, keep the newest few
+        others = sorted((p for p in path.parent.glob("creep-table-*.npz") if p != path),
+                        key=lambda p: p.stat().st_mtime, reverse=True)
+        for p in others[CACHE_KEEP:]:
+            p.unlink(missing_ok=True)
+    except OSError:
+        pass
+
+
 def creep_table(poisson: float) -> np.ndarray:
-    """The FaStrip creep-force table for Poisson ratio ``poisson`` (built once per process and
-    ratio, thread-safe). Pass it to :func:`creep_forces_nb` from compiled code."""
+    """The FaStrip creep-force table for Poisson ratio ``poisson``: from memory, else from the
+    disk cache (:func:`cache_path`), else built and cached (thread-safe). Pass it to
+    :func:`creep_forces_nb` from compiled code."""
     nu = float(poisson)
     if not (math.isfinite(nu) and 0.0 <= nu < 0.5):
         raise ContactError(f"poisson: must be in [0, 0.5), got {poisson}")
@@ -118,7 +196,11 @@ def creep_table(poisson: float) -> np.ndarray:
     with _lock:
         tab = _tables.get(key)
         if tab is None:
-            tab = _build_table(key)
+            path, hkey = cache_path(key), _table_key(key)
+            tab = _load_cached(path, hkey)
+            if tab is None:
+                tab = _build_table(key)
+                _store(path, hkey, tab)
             _tables[key] = tab
     return tab
 

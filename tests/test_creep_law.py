@@ -94,3 +94,46 @@ def test_bad_input(kw, name):
     args.update(kw)
     with pytest.raises(ContactError, match=name):
         creep_forces(**args)
+
+
+# ---- the disk cache of the table (issue 15) ------------------------------------------------------
+def test_disk_cache_hit_returns_the_table_and_a_damaged_file_is_rebuilt(tmp_path, monkeypatch):
+    import railwear.contact.creep_law as cl
+
+    ref = creep_table(NU)                       # this process's table (built or from the user cache)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    key = round(NU, 6)
+    path = cl.cache_path(NU)
+    assert path.parent == tmp_path / "railwear" and path.name.startswith("creep-table-")
+    builds = []
+    real_build = cl._build_table
+    monkeypatch.setattr(cl, "_build_table", lambda nu: builds.append(nu) or real_build(nu))
+    # a cache file as a first run writes it -> the next process loads it, builds nothing
+    cl._store(path, cl._table_key(key), ref)
+    assert not list(path.parent.glob("*.part"))          # written under a temporary name, renamed
+    monkeypatch.setattr(cl, "_tables", {})
+    tab = creep_table(NU)
+    assert builds == [] and tab.shape == ref.shape and not tab.flags.writeable
+    np.testing.assert_array_equal(tab, ref)
+    # a file of other inputs / sources under this name, and a truncated one, are not trusted
+    assert cl._load_cached(path, cl._table_key(0.25)) is None
+    raw = path.read_bytes()
+    path.write_bytes(raw[: len(raw) // 2])
+    assert cl._load_cached(path, cl._table_key(key)) is None
+    # a damaged file (bytes flipped inside the table) is rebuilt and rewritten
+    path.write_bytes(raw[:4000] + bytes(b ^ 0xFF for b in raw[4000:4100]) + raw[4100:])
+    monkeypatch.setattr(cl, "_tables", {})
+    tab = creep_table(NU)
+    assert builds == [key]
+    np.testing.assert_array_equal(tab, ref)              # the build is deterministic
+    fixed = cl._load_cached(path, cl._table_key(key))
+    assert fixed is not None
+    np.testing.assert_array_equal(fixed, ref)
+
+
+def test_cache_key_follows_inputs_and_sources():
+    import railwear.contact.creep_law as cl
+
+    assert cl._table_key(0.28) == cl._table_key(0.28)
+    assert cl._table_key(0.28) != cl._table_key(0.3)
+    assert cl.cache_path(0.28) != cl.cache_path(0.3)
