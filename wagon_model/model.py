@@ -35,6 +35,7 @@ import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from railwear.contact.geometry import ContactTable
 from railwear.wagon_model.errors import DerailmentError, SimulationError
@@ -50,6 +51,22 @@ from railwear.wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_
                                     parameters)
 
 WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
+#: fields R_VALID … R_DELTA of the record: what the contact samples take from it
+N_SAMPLE_FIELDS = R_DELTA + 1
+
+
+@njit(cache=True)
+def _store_sample(rec, out, k):
+    """``out[j, k] = rec[..., j]`` for j < N_SAMPLE_FIELDS, NaN where the slot is not valid
+    (j = 0, the validity flag, as it is); ``rec`` (4, 2, 3, N_REC), ``out`` (10, n, 8, 3)."""
+    for i in range(rec.shape[0]):
+        for side in range(2):
+            w = 2 * i + side
+            for p in range(rec.shape[2]):
+                ok = rec[i, side, p, R_VALID] > 0.5
+                out[0, k, w, p] = rec[i, side, p, R_VALID]
+                for j in range(1, out.shape[0]):
+                    out[j, k, w, p] = rec[i, side, p, j] if ok else np.nan
 
 
 @dataclass(frozen=True)
@@ -84,6 +101,9 @@ class RunResult:
     mu: float = 0.35
     #: (n, 4, 3) sleeper displacements (lateral, vertical [m], roll [rad]) on a discrete track
     sleeper: np.ndarray | None = None
+    #: a run with ``record="samples"``: (10, n, 8, 3) the fields R_VALID … R_DELTA of the record,
+    #: NaN where a slot is not valid (``record`` is then None: only :meth:`contact_samples`)
+    sample_fields: np.ndarray | None = None
 
     def angle_of_attack(self, curvature_sign: float) -> np.ndarray:
         """Angle of attack per wheelset (n, 4) [rad]: positive when the wheelset points towards
@@ -95,11 +115,18 @@ class RunResult:
         wheel (8) and patch (3) arrays in SI — normal_force, creepage_x/y, spin, a, b, wheel_y,
         rail_y, contact_angle, mu, valid — and per sample speed, dt, time, s."""
         r = self.record
-        valid = r[..., R_VALID] > 0.5
         dt = np.diff(self.time, prepend=self.time[0] - (self.time[1] - self.time[0] if self.time.size > 1 else 0.0))
+        if r is None:      # record="samples": the fields are stored NaN-masked already (views)
+            sf = self.sample_fields
+            valid = sf[R_VALID] > 0.5
 
-        def field(j):
-            return np.where(valid, r[..., j], np.nan)
+            def field(j):
+                return sf[j]
+        else:
+            valid = r[..., R_VALID] > 0.5
+
+            def field(j):
+                return np.where(valid, r[..., j], np.nan)
 
         return {"normal_force": field(R_N), "creepage_x": field(R_XI), "creepage_y": field(R_ETA),
                 "spin": field(R_SPIN), "a": field(R_A), "b": field(R_B), "wheel_y": field(R_WHEEL_Y),
@@ -111,17 +138,23 @@ class RunResult:
     def wheel_lift(self) -> np.ndarray:
         """Wheel lift ΔZ per wheel (n, 8) [m]: the smallest vertical clearance between wheel and
         rail over the tabulated contact points, 0 while the wheel is loaded (EN 14363 §6.1)."""
-        return np.maximum(self.record[..., 0, R_CLEAR], 0.0)
+        return np.maximum(self._full()[..., 0, R_CLEAR], 0.0)
 
     @property
     def Q(self) -> np.ndarray:
         """Vertical wheel force in the track frame per wheel (n, 8) [N]."""
-        return self.record[..., R_FVERT].sum(axis=2)
+        return self._full()[..., R_FVERT].sum(axis=2)
 
     @property
     def Y(self) -> np.ndarray:
         """Lateral wheel force in the track frame per wheel (n, 8) [N] (on the wheel, left +)."""
-        return self.record[..., R_FLAT].sum(axis=2)
+        return self._full()[..., R_FLAT].sum(axis=2)
+
+    def _full(self) -> np.ndarray:
+        if self.record is None:
+            raise SimulationError("this run recorded the contact samples only (record='samples'); "
+                                  "run with record='all' for the wheel forces and lift", "record")
+        return self.record
 
 
 class WagonModel:
@@ -418,9 +451,13 @@ class WagonModel:
         ss.timeIntegration.verboseMode = 0
         return ss
 
-    def run(self, duration: float, sample_every: int = 1, progress=None, stop_at_s: float | None = None) -> RunResult:
+    def run(self, duration: float, sample_every: int = 1, progress=None, stop_at_s: float | None = None,
+            record: str = "all") -> RunResult:
         """Simulate ``duration`` [s] or until the car body passes ``stop_at_s`` [m]; record every
-        ``sample_every``-th step. Raises
+        ``sample_every``-th step: ``record="all"`` the full wheel–rail record (n, 8, 3, N_REC),
+        ``"samples"`` only the 10 fields of the contact samples, NaN-masked, as
+        ``RunResult.sample_fields`` (half the memory, and :meth:`RunResult.contact_samples`
+        returns views instead of copies: the wear loop's memory per km). Raises
         :class:`DerailmentError` / :class:`SimulationError` (with s, t, wheel) on failure; the
         samples up to that point are attached to the exception as ``.result``."""
         exu = self.exu
@@ -430,7 +467,12 @@ class WagonModel:
         T = np.zeros(n_rec)
         S = np.zeros(n_rec)
         V = np.zeros(n_rec)
-        REC = np.zeros((n_rec, 8, 3, N_REC))
+        if record not in ("all", "samples"):
+            raise SimulationError(f"record must be 'all' or 'samples', got {record!r}", "record")
+        full = record == "all"
+        # np.zeros: pages are only committed as the samples are written
+        REC = np.zeros((n_rec, 8, 3, N_REC)) if full else None
+        SF = None if full else np.zeros((N_SAMPLE_FIELDS, n_rec, 8, 3))
         WY = np.zeros((n_rec, 4))
         WYAW = np.zeros((n_rec, 4))
         FD = np.zeros(n_rec)
@@ -462,7 +504,10 @@ class WagonModel:
                     S[k] = self.s_drive[0]
                     vel = mbs.GetNodeOutput(car_node, OV.Velocity)
                     V[k] = math.hypot(vel[0], vel[1])
-                    REC[k] = rec.reshape(8, 3, N_REC)
+                    if full:
+                        REC[k] = rec.reshape(8, 3, N_REC)
+                    else:
+                        _store_sample(rec, SF, k)
                     for i in range(4):
                         valid = rec[i, :, :, R_VALID] > 0
                         if valid.any():
@@ -491,20 +536,38 @@ class WagonModel:
         ss = self._settings(t_start + n_steps * self.step, t_start)
         t0 = _time.perf_counter()
         ok = True
+        # Exudyn warns "implicit second order time integration detected large amount (…) of memory
+        # allocations … solver may be slow" when its C++ new-counter (exudyn.special.InfoStat)
+        # grows by more than solverCheckMemoryAllocationsThreshold per run. Those allocations are
+        # Exudyn's own: its Python-user-function wrapper of ObjectGenericODE2 allocates 2 Vectors
+        # per force call whatever the function returns (measured: 8014 vector news for 4001
+        # calls, the same for a returned list and for a preallocated numpy array), and a run
+        # makes ~10^5 force calls. Nothing in our user functions can remove them, and the speed
+        # is measured (benchmarks/bench_wagon.py), so the warning is switched off for this solve
+        # only (this Exudyn has no simulationSettings flag for it; the module threshold is it).
+        import exudyn.solver as _exsolver
+
+        threshold = getattr(_exsolver, "solverCheckMemoryAllocationsThreshold", None)
+        if threshold is not None:
+            _exsolver.solverCheckMemoryAllocationsThreshold = math.inf
         try:
             ok = exu.SolveDynamic(self.mbs, ss, solverType=exu.DynamicSolverType.GeneralizedAlpha,
                                   showHints=False, showCausingItems=False)
         except Exception as exc:  # Exudyn raises on Newton failure (and when a post-step stop is requested)
             if not state["done"]:
                 state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
+        finally:
+            if threshold is not None:
+                _exsolver.solverCheckMemoryAllocationsThreshold = threshold
         wall = _time.perf_counter() - t0
         if state["error"] is None and (ok or state["done"]):
             # the next run continues from the reached state
             self.time = state["t_last"]
             self.restore_state(self.state())
         k = state["k"]
-        res = RunResult(T[:k], S[:k], V[:k], REC[:k], WY[:k], WYAW[:k], FD[:k], wall,
-                        mu=float(self.contact.par[0]), sleeper=None if SL is None else SL[:k])
+        res = RunResult(T[:k], S[:k], V[:k], REC[:k] if full else None, WY[:k], WYAW[:k], FD[:k], wall,
+                        mu=float(self.contact.par[0]), sleeper=None if SL is None else SL[:k],
+                        sample_fields=None if full else SF[:, :k])
         err = state["error"]
         if err is None and not ok and not state["done"]:
             err = SimulationError("solver did not finish (Newton failure)", "solver")

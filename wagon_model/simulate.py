@@ -7,7 +7,10 @@ start of the stretch to its end, and the contact samples are returned in the han
 """
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +35,49 @@ class StretchRun:
     result: RunResult      #: the full run (wheelset motion, Y, Q, ...)
 
 
+#: contact tables kept for reuse (:func:`contact_table`): 8 wheelsets' worth at two rail
+#: inclinations, twice (a sweep worker's next run starts from the same new profiles)
+TABLE_CACHE_SIZE = 32
+_table_cache: OrderedDict = OrderedDict()
+_table_lock = threading.Lock()
+
+
+def _profile_bytes(h, p) -> None:
+    h.update(type(p).__name__.encode())
+    h.update(np.ascontiguousarray(p.y, float).tobytes())
+    h.update(np.ascontiguousarray(p.dr if hasattr(p, "dr") else p.z, float).tobytes())
+    h.update(repr(float(getattr(p, "inclination_rad", 0.0))).encode())
+
+
+def table_key(wheel_left, rail, wheel_right=None, **options) -> str:
+    """Content hash of what a contact table depends on: the profiles' points (not their names or
+    objects), the rail inclination and the table options (gauge, flange_back, …)."""
+    h = hashlib.sha256()
+    for p in (wheel_left, wheel_left if wheel_right is None else wheel_right, rail):
+        _profile_bytes(h, p)
+    h.update(repr(sorted((k, float(v)) for k, v in options.items())).encode())
+    return h.hexdigest()
+
+
+def contact_table(wheel_left, rail, *, wheel_right=None, **options):
+    """:func:`wagon_model.wheel_rail.dynamics_table`, reused for profiles whose points did not
+    change (content-keyed, the last :data:`TABLE_CACHE_SIZE` tables): the four wheelsets of new
+    wheels share one table, and a wheel that did not wear keeps its table between iterations.
+    The returned table is shared: treat it as read-only."""
+    key = table_key(wheel_left, rail, wheel_right, **options)
+    with _table_lock:
+        tab = _table_cache.get(key)
+        if tab is not None:
+            _table_cache.move_to_end(key)
+            return tab
+    tab = dynamics_table(wheel_left, rail, wheel_right=wheel_right, **options)
+    with _table_lock:
+        _table_cache[key] = tab
+        while len(_table_cache) > TABLE_CACHE_SIZE:
+            _table_cache.popitem(last=False)
+    return tab
+
+
 def travel_time(speed_s, speed_v, s0: float, s1: float) -> float:
     """Time [s] to run from ``s0`` to ``s1`` [m] on the speed profile (trapezoidal ∫ ds/v)."""
     s = np.linspace(s0, s1, max(int((s1 - s0) / 0.5) + 2, 2))
@@ -53,7 +99,8 @@ def plateau_values(x: np.ndarray) -> np.ndarray:
 
 def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon, *, irregularities=None,
                      mu: float | None = None, step: float = 5e-3, sample_every: float = 0.1,
-                     gauge: float = 1.435, flange_back: float = 1.360, progress=None) -> StretchRun:
+                     gauge: float = 1.435, flange_back: float = 1.360, progress=None,
+                     record: str = "all") -> StretchRun:
     """Run the wagon over the whole track sample.
 
     ``wheels``: 8 :class:`contact.profiles.WheelProfile` (1L, 1R, …, 4R, wheelset 1 leading) or one
@@ -62,7 +109,9 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
     them, :class:`wagon_model.model.WagonModel` ``inclinations``); ``track_sample`` from
     :meth:`wagon_model.track.Track.sample`; ``speed``: ``(s [m], v [m/s])`` arrays or a constant
     [m/s]; ``sample_every`` [m] the target distance between contact samples; ``progress(t, s)``
-    is called after every step. The track is elastic if ``wagon.track`` is a
+    is called after every step; ``record`` as :meth:`wagon_model.model.WagonModel.run` ("samples":
+    only what the wear step needs). The contact tables come from :func:`contact_table` (reused for
+    unchanged profiles). The track is elastic if ``wagon.track`` is a
     :class:`wagon_model.parameters.DiscreteTrack`.
     """
     if not isinstance(wheels, (list, tuple)):
@@ -76,8 +125,8 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
         rails = [rail(float(t)) for t in incl]
     else:
         incl, rails = None, [rail]
-    tables = [[dynamics_table(wheels[2 * i], r, wheel_right=wheels[2 * i + 1], gauge=gauge,
-                              flange_back=flange_back, nominal_radius=wagon.wheel_radius) for r in rails]
+    tables = [[contact_table(wheels[2 * i], r, wheel_right=wheels[2 * i + 1], gauge=gauge,
+                             flange_back=flange_back, nominal_radius=wagon.wheel_radius) for r in rails]
               for i in range(4)]
     if len(rails) == 1:
         incl, tables = None, [t[0] for t in tables]
@@ -96,6 +145,7 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
                        s_start=s_start, mu=mu, step=step, inclinations=incl)
     # the duration is an upper bound (the speed controller may run slightly fast or slow): the
     # run stops when the car body reaches the end of the stretch
-    result = model.run(1.2 * duration + 5.0, sample_every=n_every, progress=progress, stop_at_s=s_end)
+    result = model.run(1.2 * duration + 5.0, sample_every=n_every, progress=progress, stop_at_s=s_end,
+                       record=record)
     return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
                       result)
