@@ -147,10 +147,82 @@ def _flip_samples(samples: dict) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------
-def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None) -> ResultSummary:
+class PassProgress:
+    """Progress of the wear loop's dynamics passes: ``update(s)`` (from the model's post-step
+    hook) advances a tqdm ``bar`` (None: no bar) in km of the current pass, at most every
+    ``every`` [m], and calls ``callback(iteration, direction, km, km_total)`` at the same moments.
+    The description shows the iteration (and the expected number once a wear step is known), the
+    postfix the mileage so far."""
+
+    def __init__(self, name: str, mileage: float, bar=None, callback=None, every: float = 10.0):
+        self.name, self.mileage, self.bar, self.callback, self.every = name, mileage, bar, callback, every
+        self.iteration, self.expected, self.direction = 0, None, "forward"
+        self.done = 0.0                     # mileage after the last finished iteration [m]
+        self.s_first, self.length, self._last = 0.0, 1.0, -math.inf
+
+    def start_pass(self, iteration: int, direction: str, s_first: float, s_last: float) -> None:
+        self.iteration, self.direction = iteration, direction
+        self.s_first, self.length, self._last = s_first, max(s_last - s_first, 1e-9), -math.inf
+        if self.bar is not None:
+            it = f"it {iteration}" + (f"/{self.expected}" if self.expected else "")
+            self.bar.reset(total=round(self.length / 1e3, 3))
+            self.bar.set_description_str(f"{self.name} {it} {direction}", refresh=False)
+            self.bar.set_postfix_str(f"mileage {self.done / 1e3:.2f}/{self.mileage / 1e3:.2f} km", refresh=False)
+            self.bar.refresh()
+        self.update(s_first)
+
+    def update(self, s: float) -> None:
+        d = min(max(s - self.s_first, 0.0), self.length)
+        if d - self._last < self.every and d < self.length:
+            return
+        self._last = d
+        if self.bar is not None:
+            self.bar.n = round(d / 1e3, 3)
+            self.bar.refresh()
+        if self.callback is not None:
+            self.callback(self.iteration, self.direction, float(d / 1e3), float(self.length / 1e3))
+
+    def end_iteration(self, mileage: float, step_distance: float) -> None:
+        """After an iteration: the mileage reached and the expected number of iterations."""
+        self.done = mileage
+        remaining = max(self.mileage - mileage, 0.0)
+        self.expected = self.iteration + (math.ceil(remaining / step_distance - 1e-9) if step_distance > 0 else 0)
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"mileage {mileage / 1e3:.2f}/{self.mileage / 1e3:.2f} km")
+
+
+def _thin_copy(samples, thin: int):
+    """Every ``thin``-th sample as a compact copy (what :func:`cases.results.write_result` writes
+    with ``thin``: ``dt`` × thin), so the full samples of an iteration can be freed."""
+    from dataclasses import fields
+
+    from railwear.wear.samples import ContactSamples
+
+    kw = {}
+    for fl in fields(samples):
+        v = getattr(samples, fl.name)
+        kw[fl.name] = None if v is None else np.array(v[::thin])
+    kw["dt"] = kw["dt"] * thin
+    return ContactSamples(**kw)
+
+
+def _keep_range(keep: np.ndarray):
+    """``keep`` (bool) as a slice if its True entries are one contiguous run, else ``keep``."""
+    idx = np.flatnonzero(keep)
+    if idx.size == 0:
+        return slice(0, 0)
+    if idx[-1] - idx[0] + 1 == idx.size:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return keep
+
+
+def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None,
+             progress=None) -> ResultSummary:
     """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
     enabled, the figures. ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
-    (tests) raises inside the loop after that many iterations to exercise the failure path."""
+    (tests) raises inside the loop after that many iterations to exercise the failure path;
+    ``progress(iteration, direction, km, km_total)`` is called as each dynamics pass advances
+    (every 10 m; the bar, unless ``quiet``, shows the same)."""
     from railwear.contact.creep_law import creep_table
     from railwear.wagon_model.errors import WagonModelError
     from railwear.wagon_model.irregularities import TrackIrregularities
@@ -189,9 +261,12 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     bar = None
     if not quiet:
         from tqdm import tqdm
-        bar = tqdm(total=round(mileage / 1e3, 3), unit="km", desc=f"{case.name}", dynamic_ncols=True,
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} km mileage [{elapsed}<{remaining}]")
-    state = {"iteration": 0}
+        bar = tqdm(total=round(stretch_len / 1e3, 3), unit="km", desc=f"{case.name}", dynamic_ncols=True,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| km {n:.2f}/{total:.2f} "
+                              "[{elapsed}<{remaining}]{postfix}")
+    pp = PassProgress(case.name, mileage, bar, progress)
+    state = {"iteration": 0, "thinned": None}
+    thin = case.output.thin_samples
 
     def simulate(profiles, direction):
         fwd = direction == "forward"
@@ -200,32 +275,40 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         track = route.forward if fwd else route.reverse
         speed = route.speed_forward if fwd else route.speed_reverse
         sim_profiles = list(profiles) if fwd else list(profiles)[::-1]
-        s_first = track["s"][0]
-        if bar is not None:
-            bar.set_description(f"{case.name} it {state['iteration'] + 1} {direction}")
+        # the pass as the bar shows it: the requested stretch (the lead-in counts as 0 km)
+        s_first = track["s"][0] + (route.lead_in if fwd else 0.0)
+        s_last = track["s"][-1] - (0.0 if fwd else route.lead_in)
+        pp.start_pass(state["iteration"] + 1, direction, s_first, s_last)
 
-        def progress(t, s):
-            if bar is not None and int(t * 200) % 200 == 0:
-                bar.set_postfix_str(f"km {(s - s_first) / 1e3:5.2f}/{(track['s'][-1] - s_first) / 1e3:.2f}", refresh=True)
+        def on_step(t, s):
+            pp.update(s)
 
         runr = simulate_stretch(sim_profiles, rail, track, speed, wg, irregularities=irr, mu=case.contact.mu,
                                 step=case.solver.step, sample_every=case.output.sample_every,
-                                gauge=case.track.gauge, flange_back=case.track.flange_back, progress=progress)
+                                gauge=case.track.gauge, flange_back=case.track.flange_back, progress=on_step,
+                                record="samples")
+        pp.update(s_last)
         samples = runr.samples
-        # the lead-in before the requested stretch does not count
+        del runr            # the run's record: only the samples are kept (views of its fields)
+        # the lead-in before the requested stretch does not count (one contiguous range of
+        # samples: a slice, so no copy)
         keep = samples["s"] >= (track["s"][0] + route.lead_in) if fwd else samples["s"] <= track["s"][-1] - route.lead_in
-        samples = {k: (np.asarray(v)[keep] if np.ndim(v) >= 1 and np.shape(v)[0] == keep.size else v)
+        sel = _keep_range(keep)
+        samples = {k: (np.asarray(v)[sel] if np.ndim(v) >= 1 and np.shape(v)[0] == keep.size else v)
                    for k, v in samples.items()}
         distance = float(np.sum(samples["speed"] * samples["dt"]))
         if not fwd:
             samples = _flip_samples(samples)
-        return samples, distance, runr.result
+        return samples, distance, None
 
     def on_iteration(res):
         state["iteration"] += 1
-        if bar is not None:
-            bar.n = round(res.mileage / 1e3, 3)
-            bar.refresh()
+        it = res.iterations[-1]
+        pp.end_iteration(res.mileage, it.step_distance)
+        # keep only the thinned samples the result file takes: the full ones of this iteration
+        # are freed before the next pass (memory flat in the number of iterations)
+        if res.last_samples is not None and thin > 1:
+            res.last_samples = state["thinned"] = _thin_copy(res.last_samples, thin)
         if fail_after is not None and state["iteration"] >= fail_after:
             raise WearError("test", f"injected failure after iteration {state['iteration']}")
 
@@ -241,7 +324,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     wall = time.perf_counter() - t_start
     write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
                  loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
-                 thin=case.output.thin_samples)
+                 thin=1 if (loop is not None and loop.last_samples is state["thinned"]) else thin)
     areas = {}
     total = 0.0
     if loop is not None and loop.iterations:

@@ -147,4 +147,7 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
         res.last_run = run
         if on_iteration is not None:
             on_iteration(res)
+        # drop this pass's samples before the next pass (the caller keeps what it needs in
+        # res.last_samples): otherwise two passes' samples are alive at once (issue 15)
+        samples = run = wr = upd = None
     return res
