@@ -24,6 +24,10 @@ package-dir mapping of pyproject.toml (what an editable install does), so both v
 this worktree's interpreter and libraries. The table shows medians over ``--repeat`` runs, the
 baseline beside the current code and the ratio baseline/current (> 1: faster now).
 
+Before the measured runs, each version runs 300 m of the demo once (``--no-warmup`` skips it): a
+fresh checkout has no numba cache (it is keyed by the source files' paths), and the first run
+would otherwise count minutes of compilation as dynamics and wear.
+
 Run: .venv/bin/python benchmarks/bench_loop.py [--cases demo,5km] [--repeat 1] [--baseline HEAD~3]
 """
 from __future__ import annotations
@@ -44,6 +48,7 @@ CASES = {
     "demo": ("demo_short.toml", None),
     "5km": ("ruebeland_s1002.toml", (8000.0, 13000.0)),
     "full": ("ruebeland_s1002.toml", None),
+    "warmup": ("demo_short.toml", (0.0, 300.0)),   # not reported: fills the numba cache
 }
 STAGES = ("imports", "track", "creep", "tables", "dynamics", "wear", "io", "figures", "other")
 PACKAGE_DIRS = {"railwear": "railwear", "railwear.contact": "contact", "railwear.wear": "wear",
@@ -251,6 +256,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--baseline", default=None, help="git ref to compare with")
     ap.add_argument("--cold", action="store_true", help="empty cache folder for every run")
+    ap.add_argument("--no-warmup", action="store_true", help="skip the 300 m warm-up run of each version")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", default=None, help=argparse.SUPPRESS)
@@ -265,6 +271,11 @@ def main(argv=None):
             ap.error(f"unknown case {k!r} (choose from {', '.join(CASES)})")
     base_root = _checkout(a.baseline) if a.baseline else None
     try:
+        # numba's cache is keyed by the source files' paths and times: a fresh baseline checkout
+        # compiles everything on its first run, so a short run of each version goes first
+        if not a.no_warmup:
+            for root in ([str(base_root)] if base_root else []) + [None]:
+                _spawn("warmup", root, False)
         for k in keys:
             cur, base = [], []
             for _ in range(a.repeat):   # interleaved, so machine noise hits both alike

@@ -101,20 +101,19 @@ def test_failure_mid_run_writes_failed_result(tmp_path):
 
 
 def test_interrupted_write_leaves_no_result_file(tmp_path, monkeypatch):
-    import railwear.cases.results as results
+    from railwear.wear.samples import ContactSamples
     case = _case(tmp_path, km=0.2)
-    real = results._thinned
 
     def boom(*a, **k):
         raise KeyboardInterrupt("simulated interruption while writing")
 
-    monkeypatch.setattr(results, "_thinned", boom)
+    # the samples are the last group written (after the iterations and the summary)
+    monkeypatch.setattr(ContactSamples, "write_hdf5", boom)
     with pytest.raises(KeyboardInterrupt):
         run_case(case, quiet=True)
     out = tmp_path / "out"
     assert not (out / "short.h5").exists()
     assert not [p for p in out.iterdir() if p.suffix == ".h5"]
-    monkeypatch.setattr(results, "_thinned", real)
 
 
 def test_cli_run_show_plot_json(tmp_path, capsys):
