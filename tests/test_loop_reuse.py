@@ -72,3 +72,24 @@ def test_progress_advances_during_the_pass_and_no_allocation_warning(tmp_path, c
     assert np.all(np.diff(km) > 0)                 # advances during the pass, never back
     assert np.max(np.diff(km)) < 0.05              # no jump: at most ~10 m between calls
     assert "memory allocations" not in capfd.readouterr().out
+
+
+def test_a_finished_run_and_a_closed_model_are_freed():
+    """Exudyn holds the user functions, which reference the model and the run's sample buffers,
+    through C++ (invisible to the garbage collector): without clearing them every wear
+    iteration's model and samples stayed in memory (the full line's 3.1 GB)."""
+    import gc
+    import weakref
+
+    table = contact_table(s1002(), rail_60e1("1/40"), wheel_right=s1002(), **OPTS)
+    m = WagonModel(SgnssWagon("laden"), table, Track([straight(300.0)]).sample(0.25), 10.0)
+    r = m.run(0.3, sample_every=2, record="samples")
+    buf = weakref.ref(r.sample_fields.base)
+    model = weakref.ref(m)
+    del r
+    gc.collect()
+    assert buf() is None                   # the run's samples go with its result
+    m.close()
+    del m
+    gc.collect()
+    assert model() is None                 # a closed model goes too

@@ -559,6 +559,10 @@ class WagonModel:
         finally:
             if threshold is not None:
                 _exsolver.solverCheckMemoryAllocationsThreshold = threshold
+            # the post-step function holds this run's sample buffers; Exudyn keeps a reference
+            # to it that Python's garbage collector cannot see, so leaving it set would keep the
+            # buffers (and through them every past run's samples) alive for good
+            self.mbs.SetPostStepUserFunction(0)
         wall = _time.perf_counter() - t0
         if state["error"] is None and (ok or state["done"]):
             # the next run continues from the reached state
@@ -576,6 +580,16 @@ class WagonModel:
             err.result = res
             raise err
         return res
+
+    def close(self) -> None:
+        """Release the model's memory: its user functions reference the model (a cycle through
+        Exudyn's C++ objects that Python's garbage collector cannot see), so a model that is not
+        closed is never freed — with its contact tables and track arrays, once per wear
+        iteration. After ``close`` the model cannot run again (``state()`` still works)."""
+        self.mbs.SetPostStepUserFunction(0)
+        self.mbs.SetObjectParameter(self.force_object, "forceUserFunction", 0)
+        if self.mbs.GetObjectParameter(self.force_object, "jacobianUserFunction") != 0:
+            self.mbs.SetObjectParameter(self.force_object, "jacobianUserFunction", 0)
 
     def _step_error(self, code: int, i: int, side: int, t: float):
         """The exception for a failed :func:`step_check` of wheelset i, wheel side."""

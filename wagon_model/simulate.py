@@ -145,7 +145,10 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
                        s_start=s_start, mu=mu, step=step, inclinations=incl)
     # the duration is an upper bound (the speed controller may run slightly fast or slow): the
     # run stops when the car body reaches the end of the stretch
-    result = model.run(1.2 * duration + 5.0, sample_every=n_every, progress=progress, stop_at_s=s_end,
-                       record=record)
+    try:
+        result = model.run(1.2 * duration + 5.0, sample_every=n_every, progress=progress, stop_at_s=s_end,
+                           record=record)
+    finally:
+        model.close()     # else the model (and its tables) would never be freed (WagonModel.close)
     return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
                       result)
