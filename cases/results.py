@@ -146,8 +146,7 @@ def _write_history(g, run, wheel, iteration: int) -> None:
                               "the simulated 1L is the physical 4R and lateral signs flip)")
     t = rh5.scale(g, "time", run.time, unit="s")
     ws = rh5.scale(g, "wheelset", np.arange(1, 5, dtype=np.int64))
-    slot = rh5.scale(g, "slot", np.arange(np.shape(run.record)[2], dtype=np.int64))
-    rf = rh5.scale(g, "record_field", REC_NAMES)
+    full = getattr(run, "record", None) is not None     # record="samples" runs keep Y, Q, lift only
     rh5.dataset(g, "s", run.s, (t,), unit="m")
     rh5.dataset(g, "speed", run.speed, (t,), unit="m/s")
     rh5.dataset(g, "drive_force", run.drive_force, (t,), unit="N")
@@ -156,7 +155,10 @@ def _write_history(g, run, wheel, iteration: int) -> None:
     rh5.dataset(g, "wheel_lift", run.wheel_lift, (t, wheel), unit="m", compress=True)
     rh5.dataset(g, "wheelset_y", run.wheelset_y, (t, ws), unit="m", compress=True)
     rh5.dataset(g, "wheelset_yaw", run.wheelset_yaw, (t, ws), unit="rad", compress=True)
-    rh5.dataset(g, "record", run.record, (t, wheel, slot, rf), unit="SI (per record_field)", compress=True)
+    if full:
+        slot = rh5.scale(g, "slot", np.arange(np.shape(run.record)[2], dtype=np.int64))
+        rf = rh5.scale(g, "record_field", REC_NAMES)
+        rh5.dataset(g, "record", run.record, (t, wheel, slot, rf), unit="SI (per record_field)", compress=True)
     if getattr(run, "sleeper", None) is not None:
         dof = rh5.scale(g, "sleeper_dof", ("lateral", "vertical", "roll"))
         rh5.dataset(g, "sleeper", run.sleeper, (t, ws, dof), unit="m, m, rad", compress=True)

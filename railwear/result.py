@@ -114,7 +114,9 @@ class History:
     wheel_lift: np.ndarray  #: (m, 8) [m]
     wheelset_y: np.ndarray  #: (m, 4) lateral displacement relative to the track [m]
     wheelset_yaw: np.ndarray  #: (m, 4) yaw relative to the track [rad]
-    record: np.ndarray      #: (m, 8, 3, n_field) wheel–rail element record (``record_fields``)
+    #: (m, 8, 3, n_field) wheel–rail element record (``record_fields``); None for a run that
+    #: recorded the contact samples only (the wear runs: Y, Q and wheel lift are kept)
+    record: np.ndarray | None
     record_fields: tuple
     sleeper: np.ndarray | None = None   #: (m, 4, 3) discrete track: lateral, vertical [m], roll [rad]
 
@@ -126,6 +128,8 @@ class History:
 
     def field(self, name: str) -> np.ndarray:
         """(m, 8, 3) one field of the element record, e.g. ``"wheel_y"``, ``"normal_force"``."""
+        if self.record is None:
+            raise KeyError(f"record field {name!r}: this run kept Y, Q and wheel lift only (no element record)")
         if name not in self.record_fields:
             raise KeyError(f"record field {name!r}: not one of {', '.join(self.record_fields)}")
         return self.record[..., self.record_fields.index(name)]
@@ -139,12 +143,14 @@ class History:
                 "Y": (("time", "wheel"), self.Y, {"units": "N"}), "Q": (("time", "wheel"), self.Q, {"units": "N"}),
                 "wheel_lift": (("time", "wheel"), self.wheel_lift, {"units": "m"}),
                 "wheelset_y": (("time", "wheelset"), self.wheelset_y, {"units": "m"}),
-                "wheelset_yaw": (("time", "wheelset"), self.wheelset_yaw, {"units": "rad"}),
-                "record": (("time", "wheel", "slot", "record_field"), self.record)}
+                "wheelset_yaw": (("time", "wheelset"), self.wheelset_yaw, {"units": "rad"})}
+        coords = {"time": ("time", self.time, {"units": "s"}), "wheel": wheels, "wheelset": np.arange(1, 5)}
+        if self.record is not None:
+            data["record"] = (("time", "wheel", "slot", "record_field"), self.record)
+            coords["record_field"] = list(self.record_fields)
         if self.sleeper is not None:
             data["sleeper"] = (("time", "wheelset", "sleeper_dof"), self.sleeper)
-        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}), "wheel": wheels,
-                                        "wheelset": np.arange(1, 5), "record_field": list(self.record_fields)},
+        return xr.Dataset(data, coords=coords,
                           attrs={"iteration": self.iteration, "status": self.status, "message": self.message,
                                  "wheel_order": self.wheel_order})
 
@@ -265,6 +271,6 @@ def _read_history(g) -> History:
                    message=str(a.get("message", "")), wheel_order=str(a.get("wheel_order", "")),
                    mu=float(a.get("mu", np.nan)), time=g["time"][()], s=g["s"][()], speed=g["speed"][()],
                    drive_force=g["drive_force"][()], Y=g["Y"][()], Q=g["Q"][()], wheel_lift=g["wheel_lift"][()],
-                   wheelset_y=g["wheelset_y"][()], wheelset_yaw=g["wheelset_yaw"][()], record=g["record"][()],
-                   record_fields=tuple(rh5.strings(g["record_field"])),
+                   wheelset_y=g["wheelset_y"][()], wheelset_yaw=g["wheelset_yaw"][()], record=g["record"][()] if "record" in g else None,
+                   record_fields=tuple(rh5.strings(g["record_field"])) if "record_field" in g else (),
                    sleeper=g["sleeper"][()] if "sleeper" in g else None)

@@ -149,6 +149,9 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
             res.last_run = run
             if on_iteration is not None:
                 on_iteration(res)
+            # drop this pass's samples before the next pass (the caller keeps what it needs in
+            # res.last_samples): otherwise two passes' samples are alive at once (issue 15)
+            samples = run = wr = upd = None
     except Exception as exc:
         # the partial result (the completed iterations) goes with the error: a failed run
         # keeps what it had done (cases.run writes it)
