@@ -55,7 +55,7 @@ def _versions() -> dict:
 
 def write_result(path, *, case_name: str, case_toml: str, status: str, reason: str = "", loop=None,
                  stretch=(0.0, 0.0), seed: int = 0, wall_time: float = 0.0, thin: int = 10,
-                 history=None) -> Path:
+                 history=None, samples_thinned: bool = False) -> Path:
     """Write the result file atomically; ``loop`` is a :class:`wear.loop.LoopResult` (complete or
     the partial one of a failed run) or None; ``history`` the :class:`wagon_model.model.RunResult`
     of a failed iteration up to the failure (``err.result``) or None."""
@@ -75,14 +75,14 @@ def write_result(path, *, case_name: str, case_toml: str, status: str, reason: s
             wheel = rh5.scale(f, "wheel", WHEEL_NAMES)
             fm = rh5.scale(f, "flange_measure", FLANGE_MEASURES)
             if loop is not None:
-                _write_loop(f, loop, wheel, fm, thin)
+                _write_loop(f, loop, wheel, fm, thin, samples_thinned)
             if history is not None:
                 _write_history(f.create_group("history"), history, wheel,
                                len(loop.iterations) if loop is not None else 0)
     return path
 
 
-def _write_loop(f, loop, wheel, fm, thin: int) -> None:
+def _write_loop(f, loop, wheel, fm, thin: int, samples_thinned: bool = False) -> None:
     y = rh5.scale(f, "y", loop.y, unit="m")
     g = f.create_group("initial")
     rh5.dataset(g, "dr", loop.initial_dr, (wheel, y), unit="m", compress=True)
@@ -111,7 +111,9 @@ def _write_loop(f, loop, wheel, fm, thin: int) -> None:
         rh5.dataset(s, "depth", loop.total_depth, (wheel, y), unit="m", compress=True)
         rh5.dataset(s, "final_dr", its[-1].profiles_dr, (wheel, y), unit="m", compress=True)
     if loop.last_samples is not None:
-        smp = loop.last_samples if thin <= 1 else _thinned(loop.last_samples, thin)
+        # ``samples_thinned``: the caller thinned them already (by ``thin``; the runner does, to keep
+        # its memory flat)
+        smp = loop.last_samples if (thin <= 1 or samples_thinned) else _thinned(loop.last_samples, thin)
         gs = f.create_group("samples")
         smp.write_hdf5(gs)
         gs.attrs["thin"] = int(max(thin, 1))

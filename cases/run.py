@@ -328,7 +328,8 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     wall = time.perf_counter() - t_start
     write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
                  loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
-                 thin=1 if (loop is not None and loop.last_samples is state["thinned"]) else thin, history=history)
+                 thin=thin, samples_thinned=loop is not None and loop.last_samples is state["thinned"],
+                 history=history)
     areas = {}
     total = 0.0
     if loop is not None and loop.iterations:

@@ -44,8 +44,9 @@ def test_compact_sample_record_gives_the_same_contact_samples():
     assert a.keys() == b.keys() and a["valid"].sum() > 0
     for k in a:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
-    with pytest.raises(Exception, match="record='samples'"):
-        _ = runs[1].Q
+    # the compact record keeps the wheel forces and lift (a failed wear run's history): the same
+    for name in ("Y", "Q", "wheel_lift"):
+        np.testing.assert_array_equal(getattr(runs[0], name), getattr(runs[1], name), err_msg=name)
 
 
 def test_progress_advances_during_the_pass_and_no_allocation_warning(tmp_path, capfd, monkeypatch):

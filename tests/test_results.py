@@ -136,7 +136,12 @@ def test_failed_run_keeps_its_history(derailed_run):
     assert h.message in r.meta.reason
     m = h.time.size
     assert m >= 5 and h.Y.shape == (m, 8) and h.Q.shape == (m, 8) and h.wheel_lift.shape == (m, 8)
-    assert h.wheelset_y.shape == (m, 4) and h.record.shape[:3] == (m, 8, 3)
+    assert h.wheelset_y.shape == (m, 4)
+    # a wear run records the contact samples only (memory flat in line length, issue 15): the
+    # history keeps Y, Q, wheel lift and the wheelset motion, not the whole element record
+    assert h.record is None
+    with pytest.raises(KeyError, match="Y, Q and wheel lift only"):
+        h.field("normal_force")
     assert np.all(np.diff(h.time) > 0) and np.all(np.diff(h.s) >= 0)
     # the history ends at the failure: the wheel named in the reason ("wheel 1L lifted 35.7 mm off
     # the rail (limit 28.0 mm)") has that lift in the last sample, beyond the limit, and no load
@@ -145,13 +150,12 @@ def test_failed_run_keeps_its_history(derailed_run):
     w = r.wheel_index(match.group(1))
     assert h.wheel_lift[-1, w] * 1e3 == pytest.approx(float(match.group(2)), abs=0.05)
     assert h.wheel_lift[-1, w] > float(match.group(3)) * 1e-3 and h.Q[-1, w] == 0.0
-    np.testing.assert_array_equal(np.maximum(h.field("wheel_clearance")[:, :, 0], 0.0), h.wheel_lift)
     # the initial profiles are there (the partial wear loop), but no wear was applied
     assert r.profiles.dr.shape[0] == 1 and r.wear.depth.shape[0] == 0
     with h5py.File(s.result_file, "r") as f:
         assert f["history/Y"].dims[0][0].name == "/history/time"
         assert f["history/Y"].dims[1][0].name == "/wheel"
-        assert rh5.dim_names(f["history/record"]) == ("time", "wheel", "slot", "record_field")
+        assert "record" not in f["history"]
 
 
 def test_injected_failure_keeps_completed_iterations(tmp_path):
