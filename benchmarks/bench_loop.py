@@ -162,7 +162,10 @@ def worker(case_key: str, root: str | None) -> dict:
                              (run_mod, "write_result", "io"), (run_mod, "plot_result", "figures")):
         timer.wrap(mod, name, stage)
     fname, stretch = CASES[case_key]
-    case_dir = Path(importlib.import_module("railwear.cases").__file__).parent / "cases"
+    # the shipped examples: railwear/examples (now) or cases/cases (a baseline before the move)
+    case_dir = Path(importlib.import_module("railwear").__file__).parent / "examples"
+    if not (case_dir / fname).is_file():
+        case_dir = Path(importlib.import_module("railwear.cases").__file__).parent / "cases"
     case = load_case(case_dir / fname)
     with tempfile.TemporaryDirectory(prefix="bench_loop_") as out:
         timer.t_last = time.perf_counter()

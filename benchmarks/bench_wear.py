@@ -17,8 +17,8 @@ once (initial profiles, forward, lead-in dropped) and saves the contact samples;
 ``sampling = "all"`` (today's rule) and ``"adaptive"`` (defaults of :class:`WearSettings`, or
 ``--tolerance/--y-tolerance-mm/--spacing``), one thread, and prints the kernel wall time (median of
 ``--repeats``, ratio), the patch solutions and the total and per-wheel wear-area differences [%].
-Example: ``--record cases/cases/demo_short.toml --out /tmp/demo.npz``;
-``--record cases/cases/ruebeland_s1002.toml --stretch-km 5 10 --out /tmp/rb.npz``.
+Example: ``--record railwear/examples/demo_short.toml --out /tmp/demo.npz``;
+``--record railwear/examples/ruebeland_s1002.toml --stretch-km 5 10 --out /tmp/rb.npz``.
 """
 from __future__ import annotations
 

@@ -203,10 +203,10 @@ def _old_centreline(tr, x0, y0, psi0, ds_max=25.0, dpsi_max=0.1):
 
 
 def _ruebeland():
-    import railwear.cases
+    import railwear
     from railwear.cases.line import load_line
 
-    return load_line(Path(railwear.cases.__file__).parent / "lines" / "ruebeland.csv")
+    return load_line(Path(railwear.__file__).parent / "examples" / "ruebeland.csv")
 
 
 def test_centreline_identical_to_former_integration_on_the_ruebeland_line():
