@@ -217,12 +217,15 @@ def _keep_range(keep: np.ndarray):
 
 
 def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None,
-             progress=None) -> ResultSummary:
+             progress=None, workers: int = 1) -> ResultSummary:
     """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
     enabled, the figures. ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
     (tests) raises inside the loop after that many iterations to exercise the failure path;
     ``progress(iteration, direction, km, km_total)`` is called as each dynamics pass advances
-    (every 10 m; the bar, unless ``quiet``, shows the same)."""
+    (every 10 m; the bar, unless ``quiet``, shows the same). ``workers`` > 1 splits each dynamics
+    pass into that many chunks run on forked worker processes (:mod:`wagon_model.chunks`: each
+    chunk starts 100 m early, on straight track where there is one, and that lead-in is
+    discarded)."""
     from railwear.contact.creep_law import creep_table
     from railwear.wagon_model.errors import WagonModelError
     from railwear.wagon_model.irregularities import TrackIrregularities
@@ -286,10 +289,15 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         def on_step(t, s):
             pp.update(s)
 
-        runr = simulate_stretch(sim_profiles, rail, track, speed, wg, irregularities=irr, mu=case.contact.mu,
-                                step=case.solver.step, sample_every=case.output.sample_every,
-                                gauge=case.track.gauge, flange_back=case.track.flange_back, progress=on_step,
-                                record="samples")
+        kw = dict(irregularities=irr, mu=case.contact.mu, step=case.solver.step,
+                  sample_every=case.output.sample_every, gauge=case.track.gauge,
+                  flange_back=case.track.flange_back, progress=on_step, record="samples")
+        if workers > 1:
+            from railwear.wagon_model.chunks import simulate_stretch_chunked
+
+            runr = simulate_stretch_chunked(sim_profiles, rail, track, speed, wg, workers=workers, **kw)
+        else:
+            runr = simulate_stretch(sim_profiles, rail, track, speed, wg, **kw)
         pp.update(s_last)
         samples = runr.samples
         del runr            # the run's record: only the samples are kept (views of its fields)

@@ -1,6 +1,8 @@
 """One pass on several cores (wagon_model.chunks): chunk plan, sample merge, forked workers."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -17,21 +19,24 @@ def _line(n=8001, ds=1.0):
     return s, kappa
 
 
-def test_plan_covers_the_stretch_and_moves_boundaries_to_straight_track():
+def test_plan_covers_the_stretch_and_starts_every_chunk_on_straight_track():
     s, kappa = _line()
     ch = plan_chunks(s, kappa, 10.0, 7990.0, 4, lead_in=100.0)
     assert len(ch) == 4 and ch[0].keep_from == 10.0 and ch[-1].keep_to == 7990.0
     for a, b in zip(ch[:-1], ch[1:]):
         assert a.keep_to == b.keep_from                       # no gap, no overlap
         assert b.run_from == pytest.approx(b.keep_from - 100.0)
-        # the boundary and the whole lead-in lie on straight track
-        lead = (s >= b.run_from) & (s <= b.keep_from)
-        assert np.all(kappa[lead] == 0.0)
-    # the split at 2005 m (inside the curve) moved out of it, within the reach
-    assert not (1850 < ch[1].keep_from < 2250) and abs(ch[1].keep_from - 2005.0) <= 300.0
-    # a curve longer than the reach keeps the even split (the lead-in then starts in the curve)
-    kappa[(s > 1500) & (s < 2600)] = 1 / 300.0
-    assert plan_chunks(s, kappa, 10.0, 7990.0, 4, lead_in=100.0)[1].keep_from == pytest.approx(2005.0)
+        # the whole wagon stands on straight track where the chunk's run starts
+        under = (s >= b.run_from - 15.0) & (s <= b.run_from + 15.0)
+        assert np.all(kappa[under] == 0.0)
+    # the even split at 2005 m would start its run at 1905 m, inside the curve: moved
+    assert abs(ch[1].keep_from - 2005.0) <= 1000.0 and not (1835 < ch[1].run_from < 2165)
+    # no straight track within reach of a split: that boundary is dropped (fewer chunks)
+    kappa[(s > 800) & (s < 3600)] = 1 / 300.0
+    ch = plan_chunks(s, kappa, 10.0, 7990.0, 4, lead_in=100.0, reach=300.0)
+    assert len(ch) == 3
+    for c in ch[1:]:
+        assert np.all(kappa[(s >= c.run_from - 15.0) & (s <= c.run_from + 15.0)] == 0.0)
 
 
 def test_plan_makes_fewer_chunks_on_short_stretches_and_checks_input():
@@ -80,3 +85,31 @@ def test_run_chunks_serial_and_forked_agree_and_raise():
         with pytest.raises(DerailmentError, match="left the rails") as err:
             run_chunks(_job, 4, workers)
         assert err.value.field == "wheelset 1"                  # the worker's exception, intact
+
+
+def test_a_run_on_two_workers_matches_the_serial_run(tmp_path):
+    """``railwear run --workers 2``: the pass split in two chunks (100 m lead-in started on the
+    straight between two curves, discarded) gives the same wear as the serial run, per wheel
+    within 1 % (the issue's bound), laden, low irregularities."""
+    if not fork_available():
+        pytest.skip("needs POSIX fork")
+    import railwear
+    from railwear.cases.config import load_case
+    from railwear.cases.run import run_case
+
+    line = tmp_path / "two_curves.csv"     # 700 m: a curve, 150 m straight, a reverse curve
+    line.write_text("kind,length_m,radius_m,superelevation_mm,inclination,speed_kmh\n"
+                    "straight,100,,0,1:40,40\nclothoid,40,300,60,1:40,40\narc,100,300,60,1:40,40\n"
+                    "clothoid,40,,0,1:40,40\nstraight,150,,0,1:40,40\nclothoid,40,-300,-60,1:40,40\n"
+                    "arc,150,-300,-60,1:40,40\nclothoid,40,,0,1:40,40\nstraight,40,,0,1:40,40\n")
+    case_file = tmp_path / "c.toml"
+    case_file.write_text(f'[vehicle]\nload = "laden"\n[line]\nfile = "{line.as_posix()}"\nstretch_km = [0.0, 0.7]\n'
+                         f'[track]\nirregularity = "low"\n[contact]\nfastrip_grid = [20, 20]\n'
+                         f'[output]\nfigures = false\nfolder = "{(tmp_path / "o").as_posix()}"\n')
+    case = load_case(case_file)
+    serial = run_case(case, out_dir=tmp_path / "s", quiet=True)
+    chunked = run_case(case, out_dir=tmp_path / "c", quiet=True, workers=2)
+    assert serial.status == chunked.status == "complete"
+    a0 = np.array([serial.wear_area_mm2[w] for w in sorted(serial.wear_area_mm2)])
+    a1 = np.array([chunked.wear_area_mm2[w] for w in sorted(chunked.wear_area_mm2)])
+    np.testing.assert_allclose(a1, a0, rtol=0.01)

@@ -26,8 +26,10 @@ from .errors import SimulationError
 #: curve finds its curving position within ~2 wavelengths of the kinematic oscillation, < 40 m at
 #: 60 km/h on S1002) is over well before the kept samples begin
 LEAD_IN = 100.0
-#: a chunk boundary may move this far [m] to reach straight track
-BOUNDARY_REACH = 300.0
+#: a chunk boundary may move this far [m] from the even split to start on straight track
+BOUNDARY_REACH = 1000.0
+#: straight track needed either side of a chunk's start [m] (the wagon: wheelsets ±8 m)
+START_CLEARANCE = 15.0
 
 
 @dataclass(frozen=True)
@@ -42,10 +44,14 @@ class Chunk:
 
 def plan_chunks(s: np.ndarray, curvature: np.ndarray, s0: float, s1: float, n_chunks: int,
                 lead_in: float = LEAD_IN, reach: float = BOUNDARY_REACH) -> list[Chunk]:
-    """Split ``[s0, s1]`` [m] into ``n_chunks`` of about equal length, each boundary moved to the
-    nearest point within ``reach`` whose track (``s``, ``curvature`` [1/m] samples) is straight
-    for ``lead_in`` metres before it (else left where it is). Chunks shorter than ``2·lead_in``
-    are not made: fewer chunks are returned instead."""
+    """Split ``[s0, s1]`` [m] into up to ``n_chunks`` of about equal length.
+
+    A chunk's run starts ``lead_in`` before its boundary, and :class:`WagonModel` must start on
+    straight track (the whole wagon, ``START_CLEARANCE`` either side of the car body): each
+    boundary is the point within ``reach`` of the even split whose start point has straight track
+    under the wagon (``s``, ``curvature`` [1/m] samples); where there is none the boundary is
+    dropped (fewer, longer chunks). Chunks shorter than ``2·lead_in`` are not made.
+    """
     if not (isinstance(n_chunks, int) and n_chunks >= 1):
         raise SimulationError(f"number of chunks must be an int >= 1, got {n_chunks!r}", "workers")
     if not s1 > s0:
@@ -53,20 +59,22 @@ def plan_chunks(s: np.ndarray, curvature: np.ndarray, s0: float, s1: float, n_ch
     n = max(1, min(n_chunks, int((s1 - s0) // (2.0 * lead_in))))
     s = np.asarray(s, float)
     straight = np.abs(np.asarray(curvature, float)) < 1e-6
-    # straight_before[i]: track straight over [s_i - lead_in, s_i]
     ds = float(np.median(np.diff(s))) if s.size > 1 else 1.0
-    w = max(1, int(round(lead_in / ds)))
-    run = np.convolve(straight.astype(float), np.ones(w + 1), "full")[:s.size]
-    straight_before = run >= w + 1 - 1e-9
+    w = max(1, int(round(START_CLEARANCE / ds)))
+    # straight_around[i]: track straight over [s_i - START_CLEARANCE, s_i + START_CLEARANCE]
+    run = np.convolve(straight.astype(float), np.ones(2 * w + 1), "same")
+    start_ok = run >= 2 * w + 1 - 1e-9
     bounds = [s0]
     for k in range(1, n):
         target = s0 + k * (s1 - s0) / n
-        near = (np.abs(s - target) <= reach) & straight_before & (s > bounds[-1] + 2 * lead_in) \
-            & (s < s1 - 2 * lead_in)
-        bounds.append(float(s[near][np.argmin(np.abs(s[near] - target))]) if near.any() else target)
+        b = s + lead_in                      # the boundary whose run would start at s
+        near = (np.abs(b - target) <= reach) & start_ok & (b > bounds[-1] + 2 * lead_in) \
+            & (b < s1 - 2 * lead_in)
+        if near.any():
+            bounds.append(float(b[near][np.argmin(np.abs(b[near] - target))]))
     bounds.append(s1)
-    return [Chunk(max(float(s[0]), a - (lead_in if k else 0.0)), a, b)
-            for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:]))]
+    return [Chunk(max(float(s[0]), a - (lead_in if k else 0.0)), a, c)
+            for k, (a, c) in enumerate(zip(bounds[:-1], bounds[1:]))]
 
 
 def keep_samples(samples: dict, chunk: Chunk, last: bool) -> dict:
@@ -180,7 +188,7 @@ def simulate_stretch_chunked(wheels, rail, track_sample: dict, speed, wagon, *, 
     """:func:`wagon_model.simulate.simulate_stretch` over the whole track sample, split into chunks
     run on ``workers`` forked processes (``n_chunks`` default ``workers``); returns a
     :class:`~wagon_model.simulate.StretchRun` with the chunks' kept samples merged, the distance
-    summed and ``result`` the last chunk's run. ``progress(t, s)`` gets ``t = None`` and the
+    summed and ``result`` None (a chunk's failure is re-raised with its own run attached). ``progress(t, s)`` gets ``t = None`` and the
     chainage reached by the chunks together (``s`` of the first sample + metres run). ``kwargs`` go
     to ``simulate_stretch`` (step, sample_every, irregularities, mu, gauge, flange_back)."""
     from .simulate import END_MARGIN, START_OFFSET, StretchRun, simulate_stretch
@@ -199,10 +207,10 @@ def simulate_stretch_chunked(wheels, rail, track_sample: dict, speed, wagon, *, 
 
         run = simulate_stretch(wheels, rail, sub, speed, wagon, progress=step_progress, **kwargs)
         kept = keep_samples(run.samples, c, last=(i == len(chunks) - 1))
-        return kept, run.result if i == len(chunks) - 1 else None
+        return kept          # the run itself stays in the worker (its record is not sent back)
 
     outer = None if progress is None else (lambda metres: progress(None, first + metres))
     parts = run_chunks(job, len(chunks), workers, progress=outer)
-    samples = merge_samples([p[0] for p in parts])
+    samples = merge_samples(parts)
     distance = float(np.sum(np.asarray(samples["speed"]) * np.asarray(samples["dt"])))
-    return StretchRun(samples, distance, parts[-1][1])
+    return StretchRun(samples, distance, None)

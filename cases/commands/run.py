@@ -27,6 +27,9 @@ def add_parser(sub) -> None:
     p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
     p.add_argument("--stretch", type=_stretch, default=None, metavar="S0:S1",
                    help="run only this stretch of the line, in km (e.g. 0:2.5)")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="split each dynamics pass into N chunks run on N processes (each chunk starts "
+                        "100 m early, that lead-in discarded); default 1")
     add_json(p, "the summary")
     p.set_defaults(func=run)
 
@@ -34,10 +37,12 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from railwear.cases.config import load_case
     from railwear.cases.run import run_case
-    from railwear.errors import EXIT_RUN_FAILED
+    from railwear.errors import EXIT_RUN_FAILED, UserInputError
 
+    if args.workers < 1:
+        raise UserInputError(f"--workers must be >= 1, got {args.workers}")
     case = load_case(args.case)
-    summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet)
+    summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet, workers=args.workers)
     say = report(args)
     for line in summary.lines():
         say(line)
