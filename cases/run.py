@@ -129,7 +129,10 @@ def build_route(line, stretch, ds: float = 0.05) -> Route:
 
     s = fwd["s"]
     s_rev = (s[-1] - s[::-1]) + s[0]
-    rev_track = Track.from_samples(s_rev, -fwd["curvature"][::-1], -fwd["superelevation"][::-1])
+    # the rail inclination runs backwards too (1:20 curves stay 1:20 on the return trip)
+    incl = np.asarray(fwd["inclination"], float) * np.ones_like(s)
+    rev_track = Track.from_samples(s_rev, -fwd["curvature"][::-1], -fwd["superelevation"][::-1],
+                                   inclination=(s_rev, incl[::-1].copy()))
     rev = rev_track.sample(ds)
     sp_rev = ((sp[0][-1] - sp[0][::-1]) + sp[0][0], sp[1][::-1])
     return Route(fwd, rev, sp, sp_rev, s0, s1, s0 - start)

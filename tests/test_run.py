@@ -150,3 +150,21 @@ def test_stretch_from_mid_line_starts_on_the_track(tmp_path):
     case = case.with_overrides({"track.irregularity": "none"})
     r = run_case(case, out_dir=tmp_path, stretch=(3600.0, 3900.0), quiet=True)
     assert r.status == "complete", getattr(r, "message", "")
+
+
+def test_reverse_route_keeps_the_rail_inclination():
+    """The return trip runs the line backwards with its own rail inclination: the 1:20 curves of
+    the Rübeland line stay 1:20 (the reverse track once fell back to 1:40 everywhere)."""
+    import railwear
+    from railwear.cases.line import load_line
+    from railwear.cases.run import build_route
+
+    line = load_line(Path(railwear.__file__).parent / "examples" / "ruebeland.csv", v_stop_kmh=10.0)
+    route = build_route(line, (3000.0, 5000.0))
+    f, r = route.forward, route.reverse
+    inc_f = np.asarray(f["inclination"], float) * np.ones_like(f["s"])
+    inc_r = np.asarray(r["inclination"], float) * np.ones_like(r["s"])
+    assert inc_f.max() == pytest.approx(1 / 20) and inc_f.min() < 1 / 30      # both occur here
+    # the reverse sample at mirrored chainage has the forward inclination
+    s_mirror = f["s"][-1] - (r["s"] - r["s"][0])
+    np.testing.assert_allclose(inc_r, np.interp(s_mirror, f["s"], inc_f), atol=1e-9)
