@@ -230,6 +230,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     chunk starts 100 m early, on straight track where there is one, and that lead-in is
     discarded)."""
     from railwear.contact.creep_law import creep_table
+    from railwear.wagon_model.chunks import select_rows
     from railwear.wagon_model.errors import WagonModelError
     from railwear.wagon_model.irregularities import TrackIrregularities
     from railwear.wagon_model.simulate import simulate_stretch
@@ -308,8 +309,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         # samples: a slice, so no copy)
         keep = samples["s"] >= (track["s"][0] + route.lead_in) if fwd else samples["s"] <= track["s"][-1] - route.lead_in
         sel = _keep_range(keep)
-        samples = {k: (np.asarray(v)[sel] if np.ndim(v) >= 1 and np.shape(v)[0] == keep.size else v)
-                   for k, v in samples.items()}
+        samples = select_rows(samples, sel, keep.size)
         distance = float(np.sum(samples["speed"] * samples["dt"]))
         if not fwd:
             samples = _flip_samples(samples)

@@ -77,12 +77,18 @@ def plan_chunks(s: np.ndarray, curvature: np.ndarray, s0: float, s1: float, n_ch
             for k, (a, c) in enumerate(zip(bounds[:-1], bounds[1:]))]
 
 
+def select_rows(mapping: dict, index, n: int) -> dict:
+    """``mapping`` with every per-sample entry (first axis of length ``n``) indexed by ``index``
+    (a mask or a slice); other entries as they are."""
+    return {k: (np.asarray(v)[index] if np.ndim(v) >= 1 and np.shape(v)[0] == n else v)
+            for k, v in mapping.items()}
+
+
 def keep_samples(samples: dict, chunk: Chunk, last: bool) -> dict:
     """The samples of ``chunk``'s kept interval (``keep_to`` included for the last chunk)."""
     s = np.asarray(samples["s"])
     keep = (s >= chunk.keep_from) & ((s <= chunk.keep_to) if last else (s < chunk.keep_to))
-    return {k: (np.asarray(v)[keep] if np.ndim(v) >= 1 and np.shape(v)[0] == s.size else v)
-            for k, v in samples.items()}
+    return select_rows(samples, keep, s.size)
 
 
 def merge_samples(parts: list[dict]) -> dict:
@@ -178,9 +184,7 @@ def run_chunks(job, n_chunks: int, workers: int, progress=None, poll: float = 0.
 def slice_track(track_sample: dict, a: float, b: float) -> dict:
     """The track sample's entries on ``a <= s <= b`` [m] (per-sample arrays cut, scalars kept)."""
     s = np.asarray(track_sample["s"])
-    m = (s >= a) & (s <= b)
-    return {k: (np.asarray(v)[m] if np.ndim(v) >= 1 and np.shape(v)[0] == s.size else v)
-            for k, v in track_sample.items()}
+    return select_rows(track_sample, (s >= a) & (s <= b), s.size)
 
 
 def simulate_stretch_chunked(wheels, rail, track_sample: dict, speed, wagon, *, workers: int,
