@@ -280,7 +280,7 @@ class ContactPoint:
     curvature_A: float        #: 1/m, relative curvature in rolling direction ½(cos δ / r)
     curvature_B: float        #: 1/m, relative curvature laterally ½(κ_wheel + κ_rail)
     gap: float                #: m, vertical gap (0 for the touching point, ≤ gap_tolerance else)
-    x_shift: float            #: m, longitudinal contact-point lead from yaw, -r·tan(δ_track)·tan(ψ)·side
+    x_shift: float            #: m, longitudinal contact-point lead from yaw, r·tan(δ_track)·tan(ψ)·side (left side +1)
 
 
 @dataclass(frozen=True)
@@ -453,7 +453,7 @@ class WheelsetTrack:
             sign = 1.0 if side == LEFT else -1.0
             pts = []
             for q in range(int(ns[0, side]) - 1, -1, -1):   # field side first
-                x_shift = -sign * p["rolling_radius"][q] * math.tan(p["contact_angle_track"][q]) * math.tan(yaw)
+                x_shift = sign * p["rolling_radius"][q] * math.tan(p["contact_angle_track"][q]) * math.tan(yaw)
                 pts.append(ContactPoint(float(p["wheel_y"][q]), float(p["rail_y"][q]), float(Ys[0, side, q]),
                                         float(p["rolling_radius"][q]), float(p["contact_angle"][q]),
                                         float(p["contact_angle_track"][q]), float(p["wheel_curvature"][q]),

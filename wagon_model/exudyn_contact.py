@@ -54,7 +54,10 @@ class WheelRailElement:
         self.ct = creep_table
         self.qref = np.concatenate([np.asarray(mbs.GetNodeParameter(nd, "referenceCoordinates"), float)
                                     for nd in self.nodes])
+        #: arc length [m] of each wheelset on the track: ``s_state`` of the last force call,
+        #: ``s_guess`` of the last converged step (the projection's start; :meth:`commit`)
         self.s_state = np.zeros(n) if s_initial is None else np.array(s_initial, dtype=float)
+        self.s_guess = self.s_state.copy()
         self.f = np.zeros(6 * n)
         self.record = np.zeros((n, 2, MAX_CONTACTS, N_REC))
         self.status = np.zeros(n, dtype=np.int64)
@@ -86,7 +89,7 @@ class WheelRailElement:
         wheelset coordinates ``q``, ``q_t`` (float64, contiguous) and, on a discrete track, the
         sleeper coordinates ``tq``, ``tq_t`` (the forces on the sleepers go to :attr:`ft`);
         updates the record."""
-        all_wheelsets(q, q_t, self.qref, self.s_state, self.trk, self.s0, self.ds, self.fields, self.rigid,
+        all_wheelsets(q, q_t, self.qref, self.s_guess, self.s_state, self.trk, self.s0, self.ds, self.fields, self.rigid,
                       self.ty0, self.tdy, self.par, self.ct, self.f, self.record, self.status,
                       self.tq if tq is None else tq, self.tqt if tq_t is None else tq_t, self.ft)
         self.calls += 1
@@ -98,10 +101,15 @@ class WheelRailElement:
         (6 n)² over the wheelsets, or with sleeper coordinates given (9 n)² over [wheelsets,
         sleepers]."""
         J = self.J if tq is None else self.J_discrete
-        all_wheelsets_jacobian(q, q_t, self.qref, self.s_state, self.trk, self.s0, self.ds, self.fields,
+        all_wheelsets_jacobian(q, q_t, self.qref, self.s_guess, self.trk, self.s0, self.ds, self.fields,
                                self.rigid, self.ty0, self.tdy, self.par, self.ct, f_ode2, f_ode2_t, J,
                                self.tq if tq is None else tq, self.tqt if tq_t is None else tq_t)
         return J
+
+    def commit(self) -> None:
+        """Make the arc lengths of the last force call (a converged step) the projection's start
+        for the next step."""
+        self.s_guess[:] = self.s_state
 
     def update_tables(self, tables) -> None:
         """Swap in new contact tables (a profile update) without rebuilding the model; the same

@@ -360,7 +360,9 @@ class WagonModel:
                                         table_gauge=self.tables[0].gauge,
                                         fade_start=x0 + max(ws_x) + 1.0, add_object=False,
                                         inclinations=inclinations)
-        self.s_drive = np.array([x0, 0.0])
+        #: the driven car body: s [m] and drive force [N] of the last force call, and s of the
+        #: last converged step [m] (the track projection's start, committed after each step)
+        self.s_drive = np.array([x0, 0.0, x0])
 
         ws = slice(6 * 3, 6 * N_RIGID)   # the wheelset nodes' coordinates in the element: 18 … 41
         ts = slice(N_COORD, n6)          # the sleepers' (discrete track): 50 … 61
@@ -370,7 +372,7 @@ class WagonModel:
         el = self.contact
         self._force_args = (self.q_ref_susp, self.conn, self.p_prim, self.p_sb, self.p_cp, wagon.secondary_damping,
                             self.pivot_load, self.drive, el.trk, el.s0, el.ds, self.speed_s, self.speed_v,
-                            self.s_drive, self.slider, self.susp_f, self.susp_out, el.qref, el.s_state, el.fields, el.rigid,
+                            self.s_drive, self.slider, self.susp_f, self.susp_out, el.qref, el.s_guess, el.s_state, el.fields, el.rigid,
                             el.ty0, el.tdy, el.par, el.ct, el.f, el.record, el.status, np.zeros(12), el.ft)
 
         def susp_uf(mbs_, t, item, q, q_t):
@@ -511,6 +513,9 @@ class WagonModel:
             # friction with stick: commit the sliders of the converged step (the last residual
             # call is at the converged state, exudyn-notes §16)
             commit_sliders(self.susp_out, self.slider)
+            # and the arc lengths where the next step's track projections start
+            self.contact.commit()
+            self.s_drive[2] = self.s_drive[0]
             if self.despin:   # in place, on views of Exudyn's current coordinates
                 remove_spin(sd.GetODE2Coordinates(configuration=cur, copy=False),
                             sd.GetODE2Coordinates_t(configuration=cur, copy=False), self.ws_offsets, self.ws_qref)
@@ -660,7 +665,10 @@ class WagonModel:
         sd.SetAECoordinates(ae.tolist(), configuration=ini)
         self.slider[:] = slider
         self.contact.s_state[:] = np.asarray(state["s_contact"], float)
-        self.s_drive[:] = np.asarray(state["s_drive"], float)
+        self.contact.commit()
+        s_drive = np.asarray(state["s_drive"], float)
+        self.s_drive[:2] = s_drive[:2]
+        self.s_drive[2] = s_drive[0]
         self.time = float(state["time"])
 
 

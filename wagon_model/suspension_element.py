@@ -280,7 +280,8 @@ def suspension_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, 
     [kg], force limit [N]); ``speed_s``, ``speed_v`` the speed profile (m, m/s); ``slider``
     (n_conn, 3) the committed friction sliders; ``out`` (n_conn, N_OUT_COLS) receives per
     connection the columns ``O_*`` (the returned sliders are committed by the model after a
-    converged step); ``s_state`` = (s of the driven node, drive force).
+    converged step); ``s_state`` = (s of the driven node [m], drive force [N], s of the last
+    converged step [m]: the projection's start, read only, committed by the model).
     """
     P, RR, V, W, TH, THD = _alloc(qref)
     _states(q, qt, qref, P, RR, V, W, TH, THD)
@@ -299,7 +300,7 @@ def suspension_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, 
             f[op] += fa[6]
     idn = int(drive[0])
     if idn >= 0:
-        s, F = _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fa, buf)
+        s, F = _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[2], fa, buf)
         s_state[0] = s
         s_state[1] = F
         for j in range(6):
@@ -332,7 +333,7 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
     buf = np.empty(N_TRACK_FIELDS)
     idn = int(drive[0])
     if idn >= 0:
-        _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd0, buf)
+        _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[2], fd0, buf)
     p0 = np.empty(3)
     v0 = np.empty(3)
     w0 = np.empty(3)
@@ -389,7 +390,7 @@ def suspension_jacobian(q, qt, qref, conn, node_ptr, node_conn, p_prim, p_sb, p_
                 if op >= 0:
                     J[op, col] -= fac * (fa[6] - FA[k, 6]) / eps
             if n == idn:
-                _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[0], fd1, buf)
+                _drive_force(idn, P, V, drive, trk, s0, ds, speed_s, speed_v, s_state[2], fd1, buf)
                 for r in range(6):
                     J[6 * n + r, col] -= fac * (fd1[r] - fd0[r]) / eps
             if rigid:
@@ -427,8 +428,8 @@ def connection_nodes(conn: np.ndarray) -> list[list[int]]:
 
 @njit(cache=True)
 def element_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, drive, trk, s0, ds,
-                   speed_s, speed_v, s_state, slider, f, out, ws_qref, ws_s, fields, rigid, ty0, tdy, par, ct,
-                   f_ws, rec, status, tq0, ft):
+                   speed_s, speed_v, s_state, slider, f, out, ws_qref, ws_s_guess, ws_s, fields, rigid, ty0,
+                   tdy, par, ct, f_ws, rec, status, tq0, ft):
     """The whole generic element of the wagon model in one compiled call: the suspension
     (:func:`suspension_forces`) plus the eight wheel–rail contacts
     (:func:`wagon_model.wheel_rail.all_wheelsets`) on the wheelset coordinates 18…41; on a
@@ -438,12 +439,12 @@ def element_forces(q, qt, qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, dri
                       speed_s, speed_v, s_state, slider, f, out)
     a, b = 6 * 3, 6 * N_RIGID
     if q.size > N_COORD:
-        all_wheelsets(q[a:b], qt[a:b], ws_qref, ws_s, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_ws,
+        all_wheelsets(q[a:b], qt[a:b], ws_qref, ws_s_guess, ws_s, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_ws,
                       rec, status, q[N_COORD:], qt[N_COORD:], ft)
         for j in range(ft.size):
             f[N_COORD + j] += ft[j]
     else:
-        all_wheelsets(q[a:b], qt[a:b], ws_qref, ws_s, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_ws,
+        all_wheelsets(q[a:b], qt[a:b], ws_qref, ws_s_guess, ws_s, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_ws,
                       rec, status, tq0, tq0, ft)
     for j in range(b - a):
         f[a + j] += f_ws[j]

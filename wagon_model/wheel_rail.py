@@ -510,7 +510,12 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
                 nc0, nc1, nc2 = cd * up0 - sgn * sd * nl0, cd * up1 - sgn * sd * nl1, cd * up2 - sgn * sd * nl2
                 lc0, lc1, lc2 = cd * nl0 + sgn * sd * up0, cd * nl1 + sgn * sd * up1, cd * nl2 + sgn * sd * up2
                 r_c = vt[e, F_RADIUS]
-                x_sh = -sgn * r_c * math.tan(delta_t) * tan_yaw
+                # a yawed wheel touches its rail where the wheel's outward normal (cos δ along
+                # the radius at wheel angle θ, sin δ along the axle) has no component along the
+                # track tangent: sin θ = ±tan δ·tan ψ, so the point lies x = ±r·tan δ·tan ψ ahead
+                # of the axle (left wheel +): the flange of a wheel with a positive angle of
+                # attack touches ahead (test_contact_point_lead_of_a_yawed_wheel)
+                x_sh = sgn * r_c * math.tan(delta_t) * tan_yaw
                 Yw = sgn * (b0 + vt[e, F_WHEEL_Y])
                 rr0 = Yw * ax0 - r_c * uw0 + x_sh * t0
                 rr1 = Yw * ax1 - r_c * uw1 + x_sh * t1
@@ -591,14 +596,19 @@ def node_pose(q, qt, qref, i, p, v, wl, R):
 
 
 @njit(cache=True)
-def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f, rec, status,
-                  tq, tqt, ft):
+def all_wheelsets(q, qt, qref, s_guess, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f, rec,
+                  status, tq, tqt, ft):
     """Forces on ``n_ws`` wheelset nodes; ``q``/``qt``/``f`` are the concatenated 6-coordinate
-    blocks of the nodes (``qref`` their reference coordinates); ``fields[i]``/``rigid[i]`` the
+    blocks of the nodes (``qref`` their reference coordinates). ``s_guess`` (n_ws) the arc lengths
+    [m] of the last converged step, where the projection onto the track starts; ``s_state``
+    (n_ws) receives this call's. The guess is read only, so that a force evaluation depends on
+    the state alone: a diverged Newton iterate (positions of 1e16 m) must not leave its arc
+    length behind as the start of the retried, smaller step (the model commits ``s_state``
+    into ``s_guess`` after each converged step). ``fields[i]``/``rigid[i]`` the
     packed contact table of wheelset i (all on the same y grid); ``rec`` (n_ws, 2, 3, N_REC).
     ``tq``/``tqt`` (3 n_ws): the sleepers' (lateral, vertical, roll) coordinates and rates (zeros
     for a rigid track); ``ft`` (3 n_ws) receives the forces on them."""
-    n_ws = s_state.size
+    n_ws = s_guess.size
     p = np.empty(3)
     v = np.empty(3)
     wl = np.empty(3)
@@ -614,7 +624,7 @@ def all_wheelsets(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, pa
         for j in range(3):
             ts[j] = tq[3 * i + j]
             ts[3 + j] = tqt[3 * i + j]
-        s, st = wheelset_forces(p, R, v, wl, s_state[i], trk, s0, ds, fields[i], rigid[i], ty0, tdy,
+        s, st = wheelset_forces(p, R, v, wl, s_guess[i], trk, s0, ds, fields[i], rigid[i], ty0, tdy,
                                 par, ct, fo, rec[i], buf, vals, zr, ts)
         s_state[i] = s
         status[i] = st
@@ -733,7 +743,7 @@ FD_EPS = (1e-8, 1e-8, 1e-6, 1e-6)
 
 
 @njit(cache=True)
-def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0, tdy, par, ct,
+def all_wheelsets_jacobian(q, qt, qref, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct,
                            f_ode2, f_ode2_t, J, tq, tqt):
     """Exudyn's ``jacobianUserFunction`` of :func:`all_wheelsets` by finite differences:
     ``J = −fODE2·∂f/∂q − fODE2_t·∂f/∂q̇``, 6×6 blocks per wheelset (the forces of a wheelset depend
@@ -741,7 +751,7 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
     increments, as Exudyn's Lie-group nodes expect (exudyn-notes.md pitfall 3). If J is
     (9 n_ws)², the coordinates are [wheelsets (6 each), sleepers (3 each)] and the sleeper rows
     and columns are filled too (discrete track); a (6 n_ws)² J is the rigid track."""
-    n_ws = s_state.size
+    n_ws = s_guess.size
     discrete = J.shape[0] == 9 * n_ws
     for a in range(J.shape[0]):
         for b in range(J.shape[1]):
@@ -771,7 +781,7 @@ def all_wheelsets_jacobian(q, qt, qref, s_state, trk, s0, ds, fields, rigid, ty0
         for j in range(3):
             ts[j] = tq[3 * i + j]
             ts[3 + j] = tqt[3 * i + j]
-        sg = s_state[i]
+        sg = s_guess[i]
         wheelset_forces(p, R, v, wl, sg, trk, s0, ds, fields[i], rigid[i], ty0, tdy, par, ct, f0, rec,
                         buf, vals, zr, ts)
         for d in range(nd):
