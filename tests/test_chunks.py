@@ -113,3 +113,38 @@ def test_a_run_on_two_workers_matches_the_serial_run(tmp_path):
     a0 = np.array([serial.wear_area_mm2[w] for w in sorted(serial.wear_area_mm2)])
     a1 = np.array([chunked.wear_area_mm2[w] for w in sorted(chunked.wear_area_mm2)])
     np.testing.assert_allclose(a1, a0, rtol=0.01)
+
+
+def test_the_contact_tables_are_built_before_the_workers_fork(monkeypatch):
+    """The forked workers inherit the parent's contact tables (simulate.contact_table's cache):
+    when the chunks start, the tables of both rail inclinations of the track are there, and a
+    worker's own lookup returns the same table object."""
+    from railwear.contact.profiles import rail_60e1, s1002
+    from railwear.wagon_model import chunks, simulate
+    from railwear.wagon_model.parameters import SgnssWagon
+
+    s = np.arange(0.0, 1200.0, 0.5)
+    z = np.zeros_like(s)
+    track = dict(s=s, x=s, y=z, heading=z, cant_angle=z, curvature=z, superelevation=z,
+                 inclination=np.where(s < 600, 1 / 40, 1 / 20))
+    rail = lambda tan_d: rail_60e1(f"1/{round(1 / tan_d)}")       # noqa: E731
+    wagon = SgnssWagon("laden")
+    seen = {}
+
+    class Started(Exception):
+        pass
+
+    def fake_run_chunks(job, n, workers, progress=None):
+        seen["n"] = n
+        seen["cached"] = dict(simulate._table_cache)          # what the workers would inherit
+        seen["tables"] = simulate.stretch_tables([s1002()] * 8, rail, track, wagon)
+        raise Started
+
+    simulate._table_cache.clear()
+    monkeypatch.setattr(chunks, "run_chunks", fake_run_chunks)
+    with pytest.raises(Started):
+        chunks.simulate_stretch_chunked([s1002()] * 8, rail, track, 10.0, wagon, workers=2)
+    assert seen["n"] == 2
+    incl, tables = seen["tables"]
+    assert len(incl) == 2 and len(seen["cached"]) == 2            # one table per inclination, shared
+    assert all(t in seen["cached"].values() for ws in tables for t in ws)

@@ -195,7 +195,7 @@ def simulate_stretch_chunked(wheels, rail, track_sample: dict, speed, wagon, *, 
     summed and ``result`` None (a chunk's failure is re-raised with its own run attached). ``progress(t, s)`` gets ``t = None`` and the
     chainage reached by the chunks together (``s`` of the first sample + metres run). ``kwargs`` go
     to ``simulate_stretch`` (step, sample_every, irregularities, mu, gauge, flange_back)."""
-    from .simulate import END_MARGIN, START_OFFSET, StretchRun, simulate_stretch
+    from .simulate import END_MARGIN, START_OFFSET, StretchRun, simulate_stretch, stretch_tables
 
     s = np.asarray(track_sample["s"], float)
     first, last = float(s[0] + START_OFFSET), float(s[-1] - END_MARGIN)
@@ -214,6 +214,11 @@ def simulate_stretch_chunked(wheels, rail, track_sample: dict, speed, wagon, *, 
         return kept          # the run itself stays in the worker (its record is not sent back)
 
     outer = None if progress is None else (lambda metres: progress(None, first + metres))
+    if len(chunks) > 1:
+        # build the contact tables once, here: the forked workers inherit them (the table cache
+        # of simulate.contact_table), instead of each building the same tables
+        table_options = {k: kwargs[k] for k in ("gauge", "flange_back") if k in kwargs}
+        stretch_tables(wheels, rail, track_sample, wagon, **table_options)
     parts = run_chunks(job, len(chunks), workers, progress=outer)
     samples = merge_samples(parts)
     distance = float(np.sum(np.asarray(samples["speed"]) * np.asarray(samples["dt"])))

@@ -97,6 +97,37 @@ def plateau_values(x: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([x[flat], [x.min(), x.max()]]))
 
 
+def _eight(wheels) -> list:
+    if not isinstance(wheels, (list, tuple)):
+        wheels = [wheels] * 8
+    if len(wheels) != 8:
+        raise SimulationError(f"{len(wheels)} wheel profiles given, 8 needed (1L … 4R)", "wheels")
+    return list(wheels)
+
+
+def stretch_tables(wheels, rail, track_sample: dict, wagon: SgnssWagon, *, gauge: float = 1.435,
+                   flange_back: float = 1.360):
+    """The contact tables of the four wheelsets for a track sample, through :func:`contact_table`
+    (so a second call for the same profiles costs nothing): ``(inclinations, tables)``, with
+    ``rail`` one profile (inclinations None, one table per wheelset) or a function tan δ →
+    profile (one table per rail inclination of the track's plateaus, per wheelset). Called
+    before forking chunk workers, it builds the tables once for all of them."""
+    wheels = _eight(wheels)
+    s = np.asarray(track_sample["s"], dtype=float)
+    # rail: one profile, or a function tan δ -> profile at the inclinations along the track
+    if callable(rail):
+        incl = plateau_values(np.asarray(track_sample["inclination"], float) * np.ones_like(s))
+        rails = [rail(float(t)) for t in incl]
+    else:
+        incl, rails = None, [rail]
+    tables = [[contact_table(wheels[2 * i], r, wheel_right=wheels[2 * i + 1], gauge=gauge,
+                             flange_back=flange_back, nominal_radius=wagon.wheel_radius) for r in rails]
+              for i in range(4)]
+    if len(rails) == 1:
+        incl, tables = None, [t[0] for t in tables]
+    return incl, tables
+
+
 def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon, *, irregularities=None,
                      mu: float | None = None, step: float = 5e-3, sample_every: float = 0.1,
                      gauge: float = 1.435, flange_back: float = 1.360, progress=None,
@@ -114,22 +145,9 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
     unchanged profiles). The track is elastic if ``wagon.track`` is a
     :class:`wagon_model.parameters.DiscreteTrack`.
     """
-    if not isinstance(wheels, (list, tuple)):
-        wheels = [wheels] * 8
-    if len(wheels) != 8:
-        raise SimulationError(f"{len(wheels)} wheel profiles given, 8 needed (1L … 4R)", "wheels")
+    wheels = _eight(wheels)
     s = np.asarray(track_sample["s"], dtype=float)
-    # rail: one profile, or a function tan δ -> profile at the inclinations along the track
-    if callable(rail):
-        incl = plateau_values(np.asarray(track_sample["inclination"], float) * np.ones_like(s))
-        rails = [rail(float(t)) for t in incl]
-    else:
-        incl, rails = None, [rail]
-    tables = [[contact_table(wheels[2 * i], r, wheel_right=wheels[2 * i + 1], gauge=gauge,
-                             flange_back=flange_back, nominal_radius=wagon.wheel_radius) for r in rails]
-              for i in range(4)]
-    if len(rails) == 1:
-        incl, tables = None, [t[0] for t in tables]
+    incl, tables = stretch_tables(wheels, rail, track_sample, wagon, gauge=gauge, flange_back=flange_back)
     if np.isscalar(speed):
         speed = (np.array([s[0], s[-1]]), np.array([float(speed)] * 2))
     sp_s, sp_v = (np.asarray(a, dtype=float) for a in speed)
