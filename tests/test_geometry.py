@@ -1,5 +1,6 @@
 """Rigid wheelset–track contact geometry: placement, symmetry, multi-point contact, CONTACT A-2.2."""
 import json
+import math
 import time
 
 import numpy as np
@@ -157,5 +158,13 @@ def test_manchester_a22_contact_positions(side, key):
         tol_r = 0.05 * MM if abs(p.contact_angle) < 0.3 else 0.2 * MM
         assert p.rolling_radius == pytest.approx(r_ref, abs=tol_r)
         assert abs(p.contact_angle_track) == pytest.approx(abs(p_ref["DELTCP_TR"]), abs=0.02)
+        # the yawed wheel's contact point lead, relative to the wheel's centre plane: CONTACT's
+        # XCP(TR) less the yaw's shift of the wheel, -y·sin ψ (x is common to both frames; its
+        # (y right, z down) is ours turned by π about x, so our yaw is -YAW_WS). The flange
+        # point of the right wheel at 8 mm, 19 mrad leads by 12.9 mm
+        yaw = -case["YAW_WS"]
+        lead_ref = (p_ref["XCP_TR"] + p_ref["YCP_TR"] * math.sin(case["YAW_WS"])) * MM
+        q = min(wt.contact(y, yaw=yaw).contacts[side], key=lambda q: q.gap)
+        assert q.x_shift == pytest.approx(lead_ref, rel=0.1, abs=0.3 * MM)
         checked += 1
     assert checked >= 14
