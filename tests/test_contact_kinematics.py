@@ -22,7 +22,7 @@ import pytest
 from railwear.contact.creep_law import creep_table
 from railwear.contact.geometry import MAX_CONTACTS
 from railwear.contact.profiles import MM, rail_60e1, s1002
-from railwear.wagon_model.wheel_rail import (N_REC, N_TAB_FIELDS, N_TRACK_FIELDS, P_DAMP, R_DELTA, R_ETA, R_N,
+from railwear.wagon_model.wheel_rail import (F_VALID, F_WHEEL_Y, N_REC, N_TAB_FIELDS, N_TRACK_FIELDS, P_DAMP, R_DELTA, R_ETA, R_N,
                                              R_VALID, R_WHEEL_Y, _table_lookup, dynamics_table, pack_table, pack_track,
                                              parameters, wheelset_forces)
 
@@ -154,3 +154,72 @@ def test_a_diverged_iterate_does_not_move_the_next_force_evaluation(packed):
     call(garbage, shared, shared)
     f_shared = call(q, shared, shared)
     assert not np.allclose(f_shared, f_before, rtol=1e-3), "the test no longer exercises a wrong projection"
+
+
+def test_wheel_forces_match_contact_mbench_a22():
+    """The dynamics kernel against CONTACT (exact Kalker theory) on the Manchester benchmark
+    A-2.2: MBench S1002 on UIC60 1:40, each wheel pressed to CONTACT's normal force (≈ 10 kN),
+    at its lateral displacement 0–10 mm with yaw 0–24 mrad, CONTACT's roll and pitch rate,
+    μ = 0.3, V = 2 m/s. The track-frame lateral force of every wheel is within 3 % + 200 N
+    and the longitudinal within 8 % + 300 N of CONTACT's (measured: ≤ 1.3 % lateral, ≤ 7 %
+    longitudinal on the flange), except within 0.5 mm of a contact-point jump, where the
+    rigid table's point and CONTACT's elastic patches differ. This covers the flange contact
+    point's lead and creepages (the yaw terms) and the creep law in the wheelset's frame."""
+    import json
+
+    from conftest import require_reference
+    from railwear.contact.profile_io import read_simpack
+    from railwear.wagon_model.wheel_rail import R_FLAT, R_FX, R_FVERT
+
+    ref = json.loads(require_reference("contact", "from_ref_out.json").read_text())
+    base = require_reference("profiles")
+    pk = pack_table(dynamics_table(read_simpack(base / "MBench_S1002_v3.prw"),
+                                   read_simpack(base / "MBench_UIC60_v3.prr"), y_max=12 * MM))
+    trk, s0, ds = _straight_track()
+    par = parameters(mu=0.3, nominal_radius=R0)
+    par[P_DAMP] = 0.0
+    ct = creep_table(0.28)
+    speed = 2.0
+    vals = np.zeros((2 * MAX_CONTACTS, N_TAB_FIELDS))
+    zr = np.zeros(2)
+
+    def wheel_record(side, y, yaw, roll, z, pitch_rate):
+        R = np.ascontiguousarray(np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0],
+                                           [0, 0, 1.0]]) @
+                                 np.array([[1.0, 0, 0], [0, math.cos(roll), -math.sin(roll)],
+                                           [0, math.sin(roll), math.cos(roll)]]))
+        rec = np.zeros((2, MAX_CONTACTS, N_REC))
+        wheelset_forces(np.array([0.0, y, z]), R, np.array([speed, 0.0, 0.0]), np.array([0.0, pitch_rate, 0.0]),
+                        0.0, trk, s0, ds, pk.fields[None], pk.rigid[None], pk.y0, pk.dy, par, ct, np.zeros(9), rec,
+                        np.zeros(N_TRACK_FIELDS), vals, zr, np.zeros(6))
+        return rec[side]
+
+    # contact-point jumps of the rigid table (tread -> flange, the two-point tread contact)
+    jumps = []
+    for side in (0, 1):
+        wy = np.where(pk.fields[:, side, :, F_VALID] > 0.5, pk.fields[:, side, :, F_WHEEL_Y], np.nan)
+        main = np.array([np.nanmax(r) if side == 1 else np.nanmin(r) for r in wy])
+        y_nodes = pk.y0 + pk.dy * np.arange(main.size)
+        jumps.append(y_nodes[1:][np.abs(np.diff(main)) > 1 * MM])
+    checked = 0
+    for key, side in (("mbench_a22_left", 0), ("mbench_a22_right", 1)):
+        for case in ref[key]["cases"]:
+            # CONTACT's (y right, z down) is ours turned by π about x: y, yaw and the pitch rate flip
+            y, yaw, pitch_rate = -case["Y_WS"] * MM, -case["YAW_WS"], -case["VPITCH_WS"]
+            if jumps[side].size and np.min(np.abs(jumps[side] - y)) < 0.5 * MM:
+                continue
+            fn = sum(p["FN"] for p in case["patches"])
+            _table_lookup(pk.fields, pk.rigid, pk.y0, pk.dy, side, y, vals, zr)
+            roll, lo, hi = zr[1], zr[0] - 1e-3, zr[0] + 1e-4
+            for _ in range(50):      # the wheel's height for CONTACT's normal force
+                z = 0.5 * (lo + hi)
+                n = wheel_record(side, y, yaw, roll, z, pitch_rate)[:, R_N].sum()
+                lo, hi = (lo, z) if n < fn else (z, hi)
+            rec = wheel_record(side, y, yaw, roll, 0.5 * (lo + hi), pitch_rate)
+            f_lat, f_x, f_up = rec[:, R_FLAT].sum(), rec[:, R_FX].sum(), rec[:, R_FVERT].sum()
+            # forces on the wheel: ours lateral (left) = CONTACT's FY_TR on the rail (right)
+            assert f_up == pytest.approx(case["FZ_TR"], rel=0.02)
+            assert abs(f_lat - case["FY_TR"]) <= 0.03 * abs(case["FY_TR"]) + 200.0, (key, case["case"], f_lat)
+            assert abs(f_x + case["FX_TR"]) <= 0.08 * abs(case["FX_TR"]) + 300.0, (key, case["case"], f_x)
+            checked += 1
+    assert checked >= 34
