@@ -62,9 +62,10 @@ from railwear.wagon_model.irregularities import TrackIrregularities
 from railwear.wagon_model.model import WagonModel
 from railwear.wagon_model.parameters import SgnssWagon
 from railwear.wagon_model.track import Track, arc, clothoid, straight
-from railwear.wagon_model.wheel_rail import (F_A1, F_B1, F_D1, F_DELTA, F_GAP, F_LEVER, F_RADIUS, F_VALID,
-                                    F_WEIGHT, F_WHEEL_Y, P_B0, P_DAMP, P_G, P_MU, P_NU, P_VMIN, T_CANT,
-                                    T_HEAD, T_X, T_Y, T_YL, T_YR, T_ZL, T_ZR, dynamics_table)
+from railwear.wagon_model.contact_tables import (F_A1, F_B1, F_D1, F_DELTA, F_GAP, F_LEVER, F_RADIUS, F_VALID,
+                                                F_WEIGHT, F_WHEEL_Y, dynamics_table)
+from railwear.wagon_model.track_arrays import T_CANT, T_HEAD, T_X, T_Y, T_YL, T_YR, T_ZL, T_ZR
+from railwear.wagon_model.wheel_rail import P_B0, P_DAMP, P_G, P_MU, P_NU, P_VMIN
 
 V = 50 / 3.6
 
@@ -88,7 +89,7 @@ def numpy_contact(m: WagonModel, q, qt):
     """Plain-numpy version of wagon_model.wheel_rail.all_wheelsets (same algorithm; one rail
     inclination, rigid track)."""
     el = m.contact
-    from railwear.wagon_model.wheel_rail import rotation_matrix  # noqa: F401 (numba; not used here)
+    from railwear.wagon_model.rotations import rotation_matrix  # noqa: F401 (numba; not used here)
     n = len(el.nodes)
     f = np.zeros(6 * n)
     par = el.par

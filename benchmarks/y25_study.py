@@ -108,7 +108,7 @@ def part_curve(args, primary, extra):
     from railwear.wagon_model.suspension import outer_spring_force
     from railwear.wagon_model.suspension_element import O_FRICTION_X, O_SLIDER
     from railwear.wagon_model.track import Track, arc, clothoid, straight
-    from railwear.wagon_model.wheel_rail import dynamics_table
+    from railwear.wagon_model.contact_tables import dynamics_table
 
     table = dynamics_table(s1002(), rail_60e1("1/40"))
     R, V = 300.0, 40 / 3.6

@@ -90,7 +90,7 @@ TABLE_Y_MAX = 24e-3
 
 def _setup(case):
     from railwear.cases.run import rail_profile, wagon, wheel_profiles
-    from railwear.wagon_model.wheel_rail import dynamics_table
+    from railwear.wagon_model.contact_tables import dynamics_table
 
     wheels = wheel_profiles(case)
     rail = rail_profile(case)

@@ -158,7 +158,7 @@ def test_exit_1_verdict_fail(tmp_path, monkeypatch, capsys):
 
     def setup_one_table(case):
         from railwear.cases.run import rail_profile, wagon, wheel_profiles
-        from railwear.wagon_model.wheel_rail import dynamics_table
+        from railwear.wagon_model.contact_tables import dynamics_table
 
         wheels, wg = wheel_profiles(case), wagon(case)
         assert all(w.name == wheels[0].name for w in wheels)

@@ -22,9 +22,11 @@ import pytest
 from railwear.contact.creep_law import creep_table
 from railwear.contact.geometry import MAX_CONTACTS
 from railwear.contact.profiles import MM, rail_60e1, s1002
-from railwear.wagon_model.wheel_rail import (F_VALID, F_WHEEL_Y, N_REC, N_TAB_FIELDS, N_TRACK_FIELDS, P_DAMP, R_DELTA, R_ETA, R_N,
-                                             R_VALID, R_WHEEL_Y, _table_lookup, dynamics_table, pack_table, pack_track,
-                                             parameters, wheelset_forces)
+from railwear.wagon_model.contact_tables import (F_VALID, F_WHEEL_Y, N_TAB_FIELDS, _table_lookup, dynamics_table,
+                                                 pack_table)
+from railwear.wagon_model.track_arrays import N_TRACK_FIELDS, pack_track
+from railwear.wagon_model.wheel_rail import (N_REC, P_DAMP, R_DELTA, R_ETA, R_N, R_VALID, R_WHEEL_Y, parameters,
+                                             wheelset_forces)
 
 R0 = 0.46           #: nominal rolling radius [m]
 SPEED = 10.0        #: forward speed [m/s]

@@ -90,7 +90,7 @@ def test_spin_correction_gives_free_precession_rate():
 def table_140():
     """S1002 on 60E1 1:40, the checks' table range (±24 mm)."""
     from railwear.contact.profiles import rail_60e1, s1002
-    from railwear.wagon_model.wheel_rail import dynamics_table
+    from railwear.wagon_model.contact_tables import dynamics_table
 
     return dynamics_table(s1002(), rail_60e1("1/40"), y_max=24e-3)
 
@@ -189,7 +189,7 @@ def test_smooth_centred_contact_is_stable_at_low_speed_and_hunts_at_high_speed()
     from railwear.wagon_model.model import WagonModel
     from railwear.wagon_model.parameters import SgnssWagon
     from railwear.wagon_model.track import Track, straight
-    from railwear.wagon_model.wheel_rail import dynamics_table
+    from railwear.wagon_model.contact_tables import dynamics_table
 
     table = dynamics_table(s1002(), rail_60e1("1/30"), y_max=24e-3)
     wagon = ls.friction_free(SgnssWagon("tare"))

@@ -17,8 +17,8 @@ import pytest
 
 from railwear.contact.geometry import MAX_CONTACTS
 from railwear.contact.profiles import MM, rail_60e1, s1002_scaled
-from railwear.wagon_model.wheel_rail import (F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS, _table_lookup,
-                                    _track_slots, dynamics_table, pack_table)
+from railwear.wagon_model.contact_tables import (F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS,
+                                                 _table_lookup, _track_slots, dynamics_table, pack_table)
 
 #: largest difference [deg] between a looked-up contact angle and the wheel profile's own slope
 #: angle atan(-dr'(wheel_y)) at the looked-up wheel y: the linear interpolation of one point

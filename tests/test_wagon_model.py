@@ -14,7 +14,8 @@ from railwear.wagon_model.errors import DerailmentError
 from railwear.wagon_model.model import WagonModel
 from railwear.wagon_model.parameters import CentrePivot, SideBearer, PrimarySuspension, SgnssWagon
 from railwear.wagon_model.track import Track, arc, clothoid, straight
-from railwear.wagon_model.wheel_rail import R_N, R_WHEEL_Y, dynamics_table
+from railwear.wagon_model.contact_tables import dynamics_table
+from railwear.wagon_model.wheel_rail import R_N, R_WHEEL_Y
 
 MM = 1e-3
 
@@ -215,7 +216,8 @@ def test_wheel_clearance_and_lift_limit(table, straight_track):
 def test_remove_spin_keeps_the_axle_and_the_angular_velocity():
     """Turning a wheelset back by its spin angle changes neither its axle direction nor its global
     angular velocity, and leaves no spin (R[2, 0] = 0 for R = Rz·Rx); rotation vectors round-trip."""
-    from railwear.wagon_model.wheel_rail import remove_spin, rotation_matrix, rotation_vector
+    from railwear.wagon_model.rotations import rotation_matrix, rotation_vector
+    from railwear.wagon_model.wheel_rail import remove_spin
 
     rng = np.random.default_rng(3)
     for _ in range(20):
@@ -242,7 +244,7 @@ def test_allocation_free_kernels_match_their_references():
     from scipy.spatial.transform import Rotation
 
     from railwear.wagon_model.suspension_element import _interp
-    from railwear.wagon_model.wheel_rail import local_rotation_into, rotation_into
+    from railwear.wagon_model.rotations import local_rotation_into, rotation_into
 
     rng = np.random.default_rng(5)
     R, out = np.empty((3, 3)), np.empty((3, 3))
@@ -284,7 +286,7 @@ from railwear.contact.profiles import rail_60e1, s1002
 from railwear.wagon_model.model import WagonModel
 from railwear.wagon_model.parameters import SgnssWagon
 from railwear.wagon_model.track import Track, straight
-from railwear.wagon_model.wheel_rail import dynamics_table
+from railwear.wagon_model.contact_tables import dynamics_table
 
 m = WagonModel(SgnssWagon("laden"), dynamics_table(s1002(), rail_60e1("1/40")),
                Track([straight(100.0)]).sample(0.25), 10.0)
@@ -393,7 +395,7 @@ def test_rail_inclination_varying_along_the_line():
 
 def test_inclination_outside_the_tables_is_an_error(table):
     from railwear.contact.errors import ContactError
-    from railwear.wagon_model.wheel_rail import pack_track
+    from railwear.wagon_model.track_arrays import pack_track
 
     tr = Track([straight(100.0)], inclination=1 / 10).sample(0.5)
     with pytest.raises(ContactError, match="outside the contact tables"):

@@ -1,9 +1,16 @@
-"""railwear: wagon_model package — Sgnss/Y25 parameters, suspension force laws, track and
-irregularities (pure physics), and later the Exudyn model.
+"""railwear.wagon_model — the Sgnss wagon with Y25 bogies on its track, in Exudyn.
 
-Sub-modules: :mod:`~wagon_model.errors`, :mod:`~wagon_model.parameters`,
-:mod:`~wagon_model.suspension` (numba force laws ``*_nb`` + validated wrappers),
-:mod:`~wagon_model.track`, :mod:`~wagon_model.irregularities`.
+Modules by job (data flows case → tables → model → run):
+
+* inputs: :mod:`~wagon_model.parameters` (wagon, Y25 suspension, track elasticity [A] values),
+  :mod:`~wagon_model.track` (curves, transitions, cant, gauge widening), :mod:`~wagon_model.irregularities`;
+* what the kernels read: :mod:`~wagon_model.contact_tables` (contact tables packed, their lookup),
+  :mod:`~wagon_model.track_arrays` (the track packed, projection onto it), :mod:`~wagon_model.rotations`;
+* kernels: :mod:`~wagon_model.wheel_rail` (wheel–rail contact), :mod:`~wagon_model.suspension`
+  (force laws) and :mod:`~wagon_model.suspension_element` (the whole element in one compiled call);
+* the model and its runs: :mod:`~wagon_model.exudyn_contact`, :mod:`~wagon_model.model`,
+  :mod:`~wagon_model.simulate`, :mod:`~wagon_model.chunks` (a pass on several cores),
+  :mod:`~wagon_model.checks`, :mod:`~wagon_model.linear_stability`.
 """
 from railwear.contact import _numba_cache
 

@@ -13,8 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from railwear.wagon_model.wheel_rail import (MAX_CONTACTS, N_REC, PackedTable, all_wheelsets,
-                                    all_wheelsets_jacobian, pack_track, parameters)
+from railwear.contact.geometry import MAX_CONTACTS
+
+from railwear.wagon_model.contact_tables import PackedTable
+
+from railwear.wagon_model.track_arrays import pack_track
+
+from railwear.wagon_model.wheel_rail import N_REC, all_wheelsets, all_wheelsets_jacobian, parameters
 
 
 class WheelRailElement:

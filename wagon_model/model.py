@@ -44,11 +44,12 @@ from railwear.wagon_model.suspension import static_deflection
 from railwear.wagon_model.suspension_element import (C_D0, KIND_PIVOT, KIND_PRIMARY, KIND_SIDE_BEARER, N_CONN_COLS,
                                             N_COORD, N_OUT_COLS, N_RIGID, commit_sliders, connection_nodes,
                                             element_forces, suspension_jacobian)
+from railwear.wagon_model.contact_tables import pack_table
+from railwear.wagon_model.rotations import rotation_matrix, rotation_vector
 from railwear.wagon_model.wheel_rail import (N_REC, R_A, R_B, R_DELTA, R_ETA, R_CLEAR, R_FLAT, R_FVERT, R_N, R_RAIL_Y,
-                                    R_SPIN, R_VALID, R_WHEEL_Y, R_XI, R_YAW, R_YREL, STEP_CLIMBING, STEP_NONFINITE, STEP_OK,
-                                    STEP_OUT_OF_TABLE, pack_table, remove_spin, rotation_matrix,
-                                    rotation_vector, step_check,
-                                    parameters)
+                                             R_SPIN, R_VALID, R_WHEEL_Y, R_XI, R_YAW, R_YREL, STEP_CLIMBING,
+                                             STEP_NONFINITE, STEP_OK, STEP_OUT_OF_TABLE, remove_spin, step_check,
+                                             parameters)
 
 WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
 #: fields R_VALID … R_DELTA of the record: what the contact samples take from it

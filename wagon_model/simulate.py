@@ -18,7 +18,7 @@ import numpy as np
 from railwear.wagon_model.errors import SimulationError
 from railwear.wagon_model.model import RunResult, WagonModel
 from railwear.wagon_model.parameters import SgnssWagon
-from railwear.wagon_model.wheel_rail import dynamics_table
+from railwear.wagon_model.contact_tables import dynamics_table
 
 #: the car-body centre starts this far into the stretch (the trailing wheelset is 8 m behind it)
 START_OFFSET = 10.0
@@ -60,7 +60,7 @@ def table_key(wheel_left, rail, wheel_right=None, **options) -> str:
 
 
 def contact_table(wheel_left, rail, *, wheel_right=None, **options):
-    """:func:`wagon_model.wheel_rail.dynamics_table`, reused for profiles whose points did not
+    """:func:`wagon_model.contact_tables.dynamics_table`, reused for profiles whose points did not
     change (content-keyed, the last :data:`TABLE_CACHE_SIZE` tables): the four wheelsets of new
     wheels share one table, and a wheel that did not wear keeps its table between iterations.
     The returned table is shared: treat it as read-only."""

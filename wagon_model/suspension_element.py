@@ -53,8 +53,9 @@ from railwear.contact._kernel import kernel
 from railwear.wagon_model.suspension import (centre_pivot_moment_nb, primary_spring_set_force_nb,
                                     side_bearer_force_nb)
 from railwear.wagon_model.vec3 import cross, dot, mtv, mtvi, mv, mvi
-from railwear.wagon_model.wheel_rail import (FD_EPS, N_TRACK_FIELDS, T_HEAD, all_wheelsets, local_rotation_into,
-                                    project_on_track, rotation_into)
+from railwear.wagon_model.rotations import local_rotation_into, rotation_into
+from railwear.wagon_model.track_arrays import N_TRACK_FIELDS, T_HEAD, project_on_track
+from railwear.wagon_model.wheel_rail import FD_EPS, all_wheelsets
 
 # connection table columns: node a (moves to make deflection positive; for a primary spring set
 # the axlebox number 0…7), node b (reference frame), kind, attachment a (3; for a primary in the
