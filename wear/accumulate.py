@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -156,17 +157,78 @@ def _patch_cells(a, b, N, cx, cy, sp, mu, G, nu, method_code, bound_code, px, py
                           px, py, sx, sy, pz, syv, sdx)
 
 
+class PatchNodes(NamedTuple):
+    """The records whose patch is solved (1-D, one entry per node): normal force [N], creepages
+    ξ, η [-], spin [1/m], semi-axes a, b [m], μ, rolling speed [m/s], wheel index, and
+    ``offsets`` (m + 1) into the members."""
+    N: np.ndarray
+    cx: np.ndarray
+    cy: np.ndarray
+    sp: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    mu: np.ndarray
+    v: np.ndarray
+    wheel: np.ndarray
+    offsets: np.ndarray
+
+
+class Members(NamedTuple):
+    """The records that take a node's wear (1-D): semi-axis b [m], contact position on the wheel
+    [m], contact angle [rad], distance v·Δt [m], weight."""
+    b: np.ndarray
+    wheel_y: np.ndarray
+    angle: np.ndarray
+    dist: np.ndarray
+    weight: np.ndarray
+
+
+class PatchLaw(NamedTuple):
+    """How a patch is solved and worn: G [Pa], ν, tangential method and bound codes, the patch
+    grid nx × ny, wear-law code and parameters, density [kg/m³], nominal radius [m]."""
+    G: float
+    nu: float
+    method_code: int
+    bound_code: int
+    nx: int
+    ny: int
+    law_code: int
+    prm: np.ndarray
+    density: float
+    radius: float
+
+
+class DepthGrid(NamedTuple):
+    """Where wear is deposited: the wheels' sides, the mapping code, the lateral grid edges [m]
+    and per wheel the arc-length edges [m]."""
+    sides: np.ndarray
+    mapping_code: int
+    y_edges: np.ndarray
+    sig_edges: np.ndarray
+
+
+class Accumulators(NamedTuple):
+    """Per block (first axis, one per parallel block): depth (nblk, n_wheels, n) [m·m/m],
+    mass (nblk, n_wheels) [kg], lost area (nblk, n_wheels) [m²]."""
+    depth: np.ndarray
+    mass: np.ndarray
+    lost: np.ndarray
+
+
 @njit(cache=True, parallel=True)
-def _wear_kernel(N, cx, cy, sp, a, b, mu, v, wheel, offsets, m_b, m_wy, m_ca, m_dist, m_f, sides,
-                 G, nu, method_code, bound_code, nx, ny, law_code, prm, density, radius,
-                 mapping_code, y_edges, sig_edges, nblk, depth_acc, mass_acc, lost_acc):
-    """Accumulate node depth (nblk, n_wheels, n), mass and lost area (nblk, n_wheels) for m
-    nodes (1-D inputs N ... v, wheel: the records whose patch is solved). Each member
-    ``offsets[g]:offsets[g+1]`` of node g (semi-axis ``m_b`` [m], contact position ``m_wy`` [m],
-    angle ``m_ca`` [rad], distance ``m_dist`` = v Δt [m], weight ``m_f``) receives ``m_f`` x the
-    node's wear per metre: strip j's worn area rate δ_j Δy (node) spread over the member's own
-    strip j (width 2 b/ny) at its own position, Eq. 6 with its own distance. Blocks are
-    contiguous ranges of nodes, one scratch set each."""
+def _wear_kernel(nodes, members, law, grid, acc):
+    """Accumulate node depth, mass and lost area (:class:`Accumulators`) for the m solved
+    records ``nodes`` (:class:`PatchNodes`). Each member ``offsets[g]:offsets[g+1]`` of node g
+    (:class:`Members`: semi-axis, contact position, angle, distance v Δt, weight) receives its
+    weight × the node's wear per metre: strip j's worn area rate δ_j Δy (node) spread over the
+    member's own strip j (width 2 b/ny) at its own position, Eq. 6 with its own distance.
+    Blocks are contiguous ranges of nodes, one scratch set each."""
+    N, cx, cy, sp, a, b, mu, v, wheel, offsets = nodes
+    m_b, m_wy, m_ca, m_dist, m_f = members
+    G, nu, method_code, bound_code, nx, ny, law_code, prm, density, radius = law
+    sides, mapping_code, y_edges, sig_edges = grid
+    depth_acc, mass_acc, lost_acc = acc
+    nblk = mass_acc.shape[0]
     m = N.shape[0]
     per = (m + nblk - 1) // nblk
     two_pi_r = 2.0 * math.pi * radius
@@ -261,6 +323,9 @@ def accumulate_wear(samples: ContactSamples, profiles, settings: WearSettings | 
     mass = np.zeros(nw)
     lost = np.zeros(nw)
     prm = np.ascontiguousarray(st.model.params_array)
+    law = PatchLaw(float(st.shear_modulus), float(st.poisson), _METHODS[st.method], _BOUNDS[st.bound], nx, ny,
+                   st.model.law_code, prm, float(st.model.density), float(st.nominal_radius))
+    grid = DepthGrid(sides, _mapping_code(st.mapping), y_edges, sig_edges)
     old_threads = numba.get_num_threads()
     if threads is not None:
         if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
@@ -300,14 +365,11 @@ def accumulate_wear(samples: ContactSamples, profiles, settings: WearSettings | 
             d_acc = np.zeros((nblk, nw, n))
             m_acc = np.zeros((nblk, nw))
             l_acc = np.zeros((nblk, nw))
-            _wear_kernel(take("normal_force"), take("creepage_x"), take("creepage_y"),
-                         take("spin"), take("a"), take("b"), take("mu"),
-                         c(sub.patch_speed(rs, rw, rp)), c(rw.astype(np.int64)), c(offsets),
-                         mem("b"), mem("wheel_y"), mem("contact_angle"), m_dist, c(mem_f), sides,
-                         float(st.shear_modulus), float(st.poisson), _METHODS[st.method],
-                         _BOUNDS[st.bound], nx, ny, st.model.law_code, prm,
-                         float(st.model.density), float(st.nominal_radius),
-                         _mapping_code(st.mapping), y_edges, sig_edges, nblk, d_acc, m_acc, l_acc)
+            nodes = PatchNodes(take("normal_force"), take("creepage_x"), take("creepage_y"), take("spin"),
+                               take("a"), take("b"), take("mu"), c(sub.patch_speed(rs, rw, rp)),
+                               c(rw.astype(np.int64)), c(offsets))
+            members = Members(mem("b"), mem("wheel_y"), mem("contact_angle"), m_dist, c(mem_f))
+            _wear_kernel(nodes, members, law, grid, Accumulators(d_acc, m_acc, l_acc))
             depth += d_acc.sum(axis=0)
             mass += m_acc.sum(axis=0)
             lost += l_acc.sum(axis=0)
