@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -50,9 +51,42 @@ def gauge_widening(radius) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # compiled kernels
 # ----------------------------------------------------------------------------------------------
+class WheelOnRail(NamedTuple):
+    """One side for the compiled search: the wheel's points in the wheelset frame (lateral ``yw``,
+    vertical ``zw`` [m]) and the rail head heights ``rail_z`` [m] on a uniform grid from
+    ``rail_y0`` at spacing ``rail_h`` [m] (track frame)."""
+    yw: np.ndarray
+    zw: np.ndarray
+    rail_z: np.ndarray
+    rail_y0: float
+    rail_h: float
+
+
+class SearchOptions(NamedTuple):
+    """Wheel sampling step ``h_s`` [m], gap tolerance [m], prominence fade [m], largest roll [rad]."""
+    h_s: float
+    gap_tol: float
+    prominence: float
+    phi_max: float
+
+
+class SweepOut(NamedTuple):
+    """Results of :func:`_contact_sweep` per lateral displacement k (filled in place): roll [rad],
+    height z [m], number of points per side, and per side and point the fractional wheel-sample
+    index, gap [m], track lateral position Y [m] and prominence [m]."""
+    roll: np.ndarray
+    z: np.ndarray
+    n: np.ndarray
+    idx: np.ndarray
+    gap: np.ndarray
+    Y: np.ndarray
+    prom: np.ndarray
+
+
 @njit(cache=True)
-def _min_gap(yw, zw, rail_z, rail_y0, rail_h, y_ws, z_ws, c, s):
+def _min_gap(w, y_ws, z_ws, c, s):
     """Smallest vertical wheel–rail distance over the wheel points and its index (-1: none)."""
+    yw, zw, rail_z, rail_y0, rail_h = w
     best = np.inf
     ibest = -1
     nr = rail_z.size
@@ -71,7 +105,10 @@ def _min_gap(yw, zw, rail_z, rail_y0, rail_h, y_ws, z_ws, c, s):
 
 
 @njit(cache=True)
-def _gaps(yw, zw, rail_z, rail_y0, rail_h, y_ws, z_ws, c, s, out_d, out_Y):
+def _gaps(w, y_ws, z_ws, c, s, out_d, out_Y):
+    """Vertical distance of every wheel point to the rail (``out_d``, inf off the rail) and its
+    track lateral position (``out_Y``) [m]."""
+    yw, zw, rail_z, rail_y0, rail_h = w
     nr = rail_z.size
     for i in range(yw.size):
         Y = y_ws + yw[i] * c - zw[i] * s
@@ -86,21 +123,21 @@ def _gaps(yw, zw, rail_z, rail_y0, rail_h, y_ws, z_ws, c, s, out_d, out_Y):
 
 
 @njit(cache=True)
-def _roll_residual(phi, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws):
+def _roll_residual(phi, left, right, y_ws):
     c = math.cos(phi)
     s = math.sin(phi)
-    mL, iL = _min_gap(ywL, zwL, rzL, ry0L, rhL, y_ws, 0.0, c, s)
-    mR, iR = _min_gap(ywR, zwR, rzR, ry0R, rhR, y_ws, 0.0, c, s)
+    mL, iL = _min_gap(left, y_ws, 0.0, c, s)
+    mR, iR = _min_gap(right, y_ws, 0.0, c, s)
     return mL - mR, mL, iL, iR
 
 
 @njit(cache=True)
-def _solve_roll(ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws, phi_max):
+def _solve_roll(left, right, y_ws, phi_max):
     """Roll angle [rad] that lets both wheels touch: min gap left = min gap right (Illinois)."""
     a = -phi_max
     b = phi_max
-    fa, _, iLa, iRa = _roll_residual(a, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws)
-    fb, _, iLb, iRb = _roll_residual(b, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws)
+    fa, _, iLa, iRa = _roll_residual(a, left, right, y_ws)
+    fb, _, iLb, iRb = _roll_residual(b, left, right, y_ws)
     if iLa < 0 or iRa < 0 or iLb < 0 or iRb < 0 or fa * fb > 0.0:
         return np.nan
     side = 0
@@ -108,7 +145,7 @@ def _solve_roll(ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws, phi_ma
         c = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (min(a, b) < c < max(a, b)):
             c = 0.5 * (a + b)
-        fc, _, _, _ = _roll_residual(c, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws)
+        fc, _, _, _ = _roll_residual(c, left, right, y_ws)
         if fc == 0.0 or abs(b - a) < 1e-13:
             return c
         if fc * fb < 0.0:
@@ -212,12 +249,14 @@ def _find_contacts(d, h_s, gap_tol, prominence, max_contacts, out_idx, out_gap, 
 
 
 @njit(cache=True)
-def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR,
-                   h_s, gap_tol, prominence, phi_max,
-                   out_roll, out_z, out_n, out_idx, out_gap, out_Y, out_prom):
-    """Contact search for many lateral displacements; arrays are filled in place."""
-    nL = ywL.size
-    nR = ywR.size
+def _contact_sweep(y_values, roll_given, left, right, opts, out):
+    """Contact search for many lateral displacements ``y_values`` [m] (roll given, or solved
+    where NaN): ``left``/``right`` :class:`WheelOnRail`, ``opts`` :class:`SearchOptions`, the
+    results into ``out`` (:class:`SweepOut`), in place."""
+    h_s, gap_tol, prominence, phi_max = opts
+    out_roll, out_z, out_n, out_idx, out_gap, out_Y, out_prom = out
+    nL = left.yw.size
+    nR = right.yw.size
     dL = np.empty(nL)
     YL = np.empty(nL)
     dR = np.empty(nR)
@@ -229,7 +268,7 @@ def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR
         y_ws = y_values[k]
         phi = roll_given[k]
         if np.isnan(phi):
-            phi = _solve_roll(ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR, y_ws, phi_max)
+            phi = _solve_roll(left, right, y_ws, phi_max)
         out_roll[k] = phi
         if np.isnan(phi):
             out_n[k, 0] = 0
@@ -238,17 +277,17 @@ def _contact_sweep(y_values, roll_given, ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR
             continue
         c = math.cos(phi)
         s = math.sin(phi)
-        mL, iL = _min_gap(ywL, zwL, rzL, ry0L, rhL, y_ws, 0.0, c, s)
-        mR, iR = _min_gap(ywR, zwR, rzR, ry0R, rhR, y_ws, 0.0, c, s)
+        mL, iL = _min_gap(left, y_ws, 0.0, c, s)
+        mR, iR = _min_gap(right, y_ws, 0.0, c, s)
         z_ws = -min(mL, mR)
         out_z[k] = z_ws
         for side in range(2):
             if side == 0:
-                _gaps(ywL, zwL, rzL, ry0L, rhL, y_ws, z_ws, c, s, dL, YL)
+                _gaps(left, y_ws, z_ws, c, s, dL, YL)
                 n = _find_contacts(dL, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap, prom)
                 Yarr = YL
             else:
-                _gaps(ywR, zwR, rzR, ry0R, rhR, y_ws, z_ws, c, s, dR, YR)
+                _gaps(right, y_ws, z_ws, c, s, dR, YR)
                 n = _find_contacts(dR, h_s, gap_tol, prominence, MAX_CONTACTS, idx, gap, prom)
                 Yarr = YR
             out_n[k, side] = n
@@ -389,9 +428,11 @@ class WheelsetTrack:
 
     # -- search ---------------------------------------------------------------------------------
     def _kernel_args(self):
+        """The two sides as the compiled search takes them: (left, right) :class:`WheelOnRail`."""
         (ywL, zwL, _), (ywR, zwR, _) = self._wheel
         (rzL, ry0L, rhL), (rzR, ry0R, rhR) = self._rail
-        return ywL, zwL, rzL, ry0L, rhL, ywR, zwR, rzR, ry0R, rhR
+        return (WheelOnRail(ywL, zwL, rzL, float(ry0L), float(rhL)),
+                WheelOnRail(ywR, zwR, rzR, float(ry0R), float(rhR)))
 
     def sweep(self, y_values, roll=None):
         """Raw compiled sweep over lateral displacements ``y_values`` [m] (roll solved if None)."""
@@ -408,9 +449,10 @@ class WheelsetTrack:
         out_gap = np.full((n, 2, MAX_CONTACTS), np.nan)
         out_Y = np.full((n, 2, MAX_CONTACTS), np.nan)
         out_prom = np.full((n, 2, MAX_CONTACTS), np.nan)
-        _contact_sweep(y_values, roll_arr, *self._kernel_args(), self.h_s, self.gap_tolerance,
-                       self.prominence, self.max_roll, out_roll, out_z, out_n, out_idx, out_gap, out_Y,
-                       out_prom)
+        opts = SearchOptions(float(self.h_s), float(self.gap_tolerance), float(self.prominence),
+                             float(self.max_roll))
+        _contact_sweep(y_values, roll_arr, *self._kernel_args(), opts,
+                       SweepOut(out_roll, out_z, out_n, out_idx, out_gap, out_Y, out_prom))
         self._last_prominence = out_prom
         return y_values, out_roll, out_z, out_n, out_idx, out_gap, out_Y
 
