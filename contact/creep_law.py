@@ -55,7 +55,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import tempfile
 import threading
 from pathlib import Path
 
@@ -163,18 +162,13 @@ def _load_cached(path: Path, key: str) -> np.ndarray | None:
 def _store(path: Path, key: str, tab: np.ndarray) -> None:
     """Write the table atomically (temporary file in the same folder, then ``os.replace``);
     an unwritable cache folder is not an error (the table is simply rebuilt next time)."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".part")
-    except OSError:
-        return
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    from railwear._atomic import atomic_write
+
+    try:   # the package's atomic writer: a temp file left by a killed process is cleaned up later
+        with atomic_write(path, "wb") as fh:
             np.savez(fh, key=np.array(key), table=tab,
                      sha256=np.array(hashlib.sha256(np.ascontiguousarray(tab).tobytes()).hexdigest()))
-        os.replace(tmp, path)
     except OSError:
-        Path(tmp).unlink(missing_ok=True)
         return
     try:   # prune the files of other source versions, keep the newest few
         others = sorted((p for p in path.parent.glob("creep-table-*.npz") if p != path),

@@ -24,7 +24,7 @@ imports nothing, so the command line can use it without loading numpy.
 """
 from __future__ import annotations
 
-__all__ = ["RailwearError", "RunFailedError", "UserInputError",
+__all__ = ["RailwearError", "RunFailedError", "UserInputError", "OutputError",
            "EXIT_OK", "EXIT_VERDICT_FAIL", "EXIT_BAD_INPUT", "EXIT_RUN_FAILED", "EXIT_INTERNAL",
            "EXIT_INTERRUPTED"]
 
@@ -58,3 +58,9 @@ class RunFailedError(RailwearError):
 
 class UserInputError(RailwearError, ValueError):
     """Bad command-line input that no more specific class covers (an option, a combination)."""
+
+
+class OutputError(RailwearError, OSError):
+    """An output file or folder cannot be written (a missing or read-only folder, a file where a
+    folder should be): bad input, exit status 2, reported before anything runs where possible.
+    Also an :class:`OSError`, so callers that caught the I/O error keep working."""
