@@ -547,7 +547,7 @@ def read_hdf5(path) -> dict:
     from railwear import hdf5 as rh5
 
     out = {}
-    with rh5.open_file(path, kind="check") as f:
+    with rh5.reading(path, kind="check") as f:
         out["case_name"] = str(f.attrs["case_name"])
         for test, g in f.items():
             if test == "case_toml":

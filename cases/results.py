@@ -210,10 +210,10 @@ class ResultSummary:
 
 
 def read_summary(path) -> ResultSummary:
-    """Summary of an existing result file (``railwear show``); refuses foreign and newer files
-    (:class:`railwear.hdf5.ResultFileError`)."""
+    """Summary of an existing result file (``railwear show``); refuses foreign, newer and damaged
+    files (:class:`railwear.hdf5.ResultFileError`, one line)."""
     path = Path(path)
-    with rh5.open_file(path, kind="run") as f:
+    with rh5.reading(path, kind="run") as f:   # damage anywhere in the file: one line
         areas = {}
         total = 0.0
         n_it = int(f.attrs.get("n_iterations", 0))

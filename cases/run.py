@@ -356,16 +356,17 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
 
 def plot_result(result_file, out_dir, line=None) -> list[str]:
     """Figures of a result file: wear depth of the 8 wheels (paper Fig. 10), original vs worn
-    profile of the most worn wheel (Fig. 14), and the line (Fig. 3) when ``line`` is given."""
-    import h5py
-
+    profile of the most worn wheel (Fig. 14), and the line (Fig. 3) when ``line`` is given.
+    A foreign, newer or damaged file is a one-line :class:`railwear.hdf5.ResultFileError`."""
+    from railwear import hdf5 as rh5
     from railwear.contact.profiles import WheelProfile
     from railwear.wear.report import plot_profiles, plot_wear_depth
 
     out_dir = Path(out_dir)
     stem = Path(result_file).stem
     files = []
-    with h5py.File(result_file, "r") as f:
+    # reading, and checking what was read, inside reading(): damage is blamed on the file
+    with rh5.reading(result_file, kind="run") as f:
         if "summary" not in f or "depth" not in f["summary"]:
             return files
         y = f["y"][()]
@@ -374,13 +375,19 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
         dr1 = f["summary/final_dr"][()]
         mileage = float(f.attrs["mileage_m"]) / 1e3
         name = str(f.attrs["case_name"])
+        if depth.shape != (len(WHEEL_NAMES), y.size) or dr0.shape != depth.shape or dr1.shape != depth.shape:
+            raise ValueError(f"summary/depth {depth.shape}, initial/dr {dr0.shape}, summary/final_dr "
+                             f"{dr1.shape}: expected (8, {y.size})")
+        if not (np.all(np.isfinite(depth)) and np.isfinite(mileage)):
+            raise ValueError("summary/depth or mileage_m is not finite")
+        w = int(np.argmax(depth.max(axis=1)))
+        original = WheelProfile(y, dr0[w], "original")
+        worn = WheelProfile(y, dr1[w], f"worn {WHEEL_NAMES[w]}")
     p = out_dir / f"{stem}_wear_depth.png"
     plot_wear_depth(y, depth, p, title=f"{name}: wear depth after {mileage:.2f} km")
     files.append(str(p))
-    w = int(np.argmax(depth.max(axis=1)))
     p = out_dir / f"{stem}_profiles.png"
-    plot_profiles(WheelProfile(y, dr0[w], "original"), WheelProfile(y, dr1[w], f"worn {WHEEL_NAMES[w]}"), p,
-                  title=f"{name}: wheel {WHEEL_NAMES[w]} after {mileage:.2f} km")
+    plot_profiles(original, worn, p, title=f"{name}: wheel {WHEEL_NAMES[w]} after {mileage:.2f} km")
     files.append(str(p))
     if line is not None:
         from railwear.cases.line import plot_line

@@ -809,15 +809,14 @@ def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, output
 def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
     """The record of an existing complete result file of this run, or None (missing, failed,
     unreadable, or stale: the stored case differs from this run's case)."""
-    import h5py
-
+    from railwear import hdf5 as rh5
     from railwear.cases.results import read_summary
 
     path = sweep.folder_abs() / f"{spec.name}.h5"
     if not path.is_file():
         return None
-    try:
-        with h5py.File(path, "r") as f:
+    try:   # a foreign, damaged or truncated file is a ResultFileError (a ValueError): run again
+        with rh5.reading(path, kind="run") as f:
             if str(f.attrs.get("status", "")) != "complete":
                 return None
             stored = f["case_toml"][()] if "case_toml" in f else b""
@@ -1096,7 +1095,7 @@ def read_table_h5(path) -> dict:
     not railwear sweep tables or are newer than this railwear reads."""
     from railwear import hdf5 as rh5
 
-    with rh5.open_file(path, kind="sweep") as f:
+    with rh5.reading(path, kind="sweep") as f:
         cols = rh5.strings(f["columns"])
         out = {}
         for c in cols:

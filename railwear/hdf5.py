@@ -18,6 +18,7 @@ Version history: 1 — first versioned layout (this module).
 """
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import math
 from pathlib import Path
@@ -79,25 +80,74 @@ def create(path, kind: str) -> h5py.File:
     return f
 
 
+def _short(exc: BaseException, limit: int = 160) -> str:
+    """``Class: first line of the message``, at most ``limit`` characters."""
+    text = " ".join(str(exc).split()) if str(exc) else ""
+    text = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    return text if len(text) <= limit else text[:limit - 1] + "…"
+
+
+def _why_not_hdf5(exc: OSError) -> str:
+    """A one-line reason for h5py's (long, multi-part) open error."""
+    msg = str(exc)
+    if "signature not found" in msg:
+        return "not an HDF5 file"
+    if "truncated file" in msg:
+        return "truncated (shorter than its HDF5 header says: an incomplete copy or download?)"
+    return "damaged: not readable as HDF5"
+
+
 def open_file(path, kind: str | tuple | None = None) -> h5py.File:
     """Open a railwear file for reading after checking the convention.
 
-    Raises :class:`FileNotFoundError` (no such file) or :class:`ResultFileError`: not HDF5, no
-    ``format`` attribute (a foreign or pre-versioned file), a newer ``format_version`` than
-    :data:`FORMAT_VERSION`, or another ``kind`` than asked for."""
+    Raises :class:`FileNotFoundError` (no such file) or :class:`ResultFileError`: a folder, not
+    HDF5 (text, truncated, damaged header), no ``format`` attribute (a foreign or pre-versioned
+    file), a newer ``format_version`` than :data:`FORMAT_VERSION`, or another ``kind`` than asked
+    for. Every message is one line. Read the contents inside :func:`reading` so that damage
+    further in is reported the same way."""
     path = Path(path)
+    if path.is_dir():
+        raise ResultFileError(path, "is a folder, not a railwear result file")
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such result file")
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        raise ResultFileError(path, f"not a railwear result file: not readable as HDF5 ({exc})") from None
+        raise ResultFileError(path, f"not a railwear result file: {_why_not_hdf5(exc)}") from None
     try:
         check(f, path, kind)
-    except BaseException:
+    except ResultFileError:
         f.close()
         raise
+    except BaseException as exc:
+        f.close()
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            raise
+        raise ResultFileError(path, f"damaged: its root attributes cannot be read ({_short(exc)})") from None
     return f
+
+
+#: what reading a damaged file raises (h5py: OSError for a failing filter or checksum, KeyError
+#: for a missing object, ValueError/TypeError/IndexError for a wrong shape or type, MemoryError
+#: for a corrupt size; a railwear check on the data read, e.g. a profile that is not monotonic)
+_READ_ERRORS = (OSError, KeyError, ValueError, TypeError, IndexError, RuntimeError, MemoryError,
+                RailwearError)
+
+
+@contextlib.contextmanager
+def reading(path, kind: str | tuple | None = None):
+    """Open ``path`` (:func:`open_file`) and yield the file; any error while reading it is a
+    one-line :class:`ResultFileError` ("damaged railwear file …"). Keep only reading (and
+    checking what was read) in the block: other errors would be blamed on the file."""
+    f = open_file(path, kind)
+    try:
+        with f:
+            yield f
+    except ResultFileError:
+        raise
+    except _READ_ERRORS as exc:
+        what = kind if isinstance(kind, str) else "result"
+        raise ResultFileError(path, f"damaged railwear {what} file: {_short(exc)}") from None
 
 
 def check(f: h5py.File, path, kind: str | tuple | None = None) -> None:

@@ -225,43 +225,41 @@ def open_result(path) -> Result:
     """Read a result file written by ``railwear run`` (or :func:`railwear.cases.run.run_case`).
 
     Raises :class:`FileNotFoundError` when the file is missing and
-    :class:`~railwear.hdf5.ResultFileError` for a file that is not a railwear run file, or that
-    a newer railwear wrote (its ``format_version`` is above :data:`railwear.hdf5.FORMAT_VERSION`).
+    :class:`~railwear.hdf5.ResultFileError` for a file that is not a railwear run file, that
+    a newer railwear wrote (its ``format_version`` is above :data:`railwear.hdf5.FORMAT_VERSION`),
+    or that is damaged (truncated, corrupted).
     """
     path = Path(path)
-    with rh5.open_file(path, kind="run") as f:
+    with rh5.reading(path, kind="run") as f:     # a damaged file: one-line ResultFileError
         a = f.attrs
-        try:
-            meta = Metadata(
-                case_name=str(a["case_name"]), case_toml=rh5.text(f["case_toml"]), status=str(a["status"]),
-                reason=str(a.get("reason", "")), created=str(a["created"]),
-                railwear_version=str(a["railwear_version"]), format_version=int(a["format_version"]),
-                seed=int(a.get("seed", 0)), stretch_m=tuple(float(v) for v in np.atleast_1d(a.get("stretch_m", []))),
-                wall_time_s=float(a.get("wall_time_s", 0.0)), mileage_m=float(a.get("mileage_m", 0.0)),
-                n_iterations=int(a.get("n_iterations", 0)), exudyn_version=str(a.get("exudyn_version", "")),
-                numpy_version=str(a.get("numpy_version", "")))
-            wheels = tuple(rh5.strings(f["wheel"]))
-            profiles = wear = None
-            if "y" in f:
-                it = f["iterations"]
-                k = it["iteration"].shape[0]
-                profiles = Profiles(
-                    y=f["y"][()], iteration=np.arange(k + 1),
-                    dr=np.concatenate([f["initial/dr"][()][None], it["dr"][()]]),
-                    flange=np.concatenate([f["initial/flange"][()][None], it["flange"][()]]))
-                wear = Wear(iteration=it["iteration"][()], direction=tuple(rh5.strings(it["direction"])),
-                            simulated_distance_m=it["simulated_distance_m"][()],
-                            step_distance_m=it["step_distance_m"][()], mileage_m=it["mileage_m"][()],
-                            wall_time_s=it["wall_time_s"][()], depth=it["depth"][()], area=it["area"][()])
-            samples, thin = None, 0
-            if "samples" in f:
-                from railwear.wear.samples import ContactSamples
+        meta = Metadata(
+            case_name=str(a["case_name"]), case_toml=rh5.text(f["case_toml"]), status=str(a["status"]),
+            reason=str(a.get("reason", "")), created=str(a["created"]),
+            railwear_version=str(a["railwear_version"]), format_version=int(a["format_version"]),
+            seed=int(a.get("seed", 0)), stretch_m=tuple(float(v) for v in np.atleast_1d(a.get("stretch_m", []))),
+            wall_time_s=float(a.get("wall_time_s", 0.0)), mileage_m=float(a.get("mileage_m", 0.0)),
+            n_iterations=int(a.get("n_iterations", 0)), exudyn_version=str(a.get("exudyn_version", "")),
+            numpy_version=str(a.get("numpy_version", "")))
+        wheels = tuple(rh5.strings(f["wheel"]))
+        profiles = wear = None
+        if "y" in f:
+            it = f["iterations"]
+            k = it["iteration"].shape[0]
+            profiles = Profiles(
+                y=f["y"][()], iteration=np.arange(k + 1),
+                dr=np.concatenate([f["initial/dr"][()][None], it["dr"][()]]),
+                flange=np.concatenate([f["initial/flange"][()][None], it["flange"][()]]))
+            wear = Wear(iteration=it["iteration"][()], direction=tuple(rh5.strings(it["direction"])),
+                        simulated_distance_m=it["simulated_distance_m"][()],
+                        step_distance_m=it["step_distance_m"][()], mileage_m=it["mileage_m"][()],
+                        wall_time_s=it["wall_time_s"][()], depth=it["depth"][()], area=it["area"][()])
+        samples, thin = None, 0
+        if "samples" in f:
+            from railwear.wear.samples import ContactSamples
 
-                samples = ContactSamples.read_hdf5(f["samples"])
-                thin = int(f["samples"].attrs.get("thin", 1))
-            history = _read_history(f["history"]) if "history" in f else None
-        except KeyError as exc:
-            raise ResultFileError(path, f"damaged run file: {exc.args[0] if exc.args else exc}") from None
+            samples = ContactSamples.read_hdf5(f["samples"])
+            thin = int(f["samples"].attrs.get("thin", 1))
+        history = _read_history(f["history"]) if "history" in f else None
     return Result(path, meta, wheels, profiles, wear, samples, thin, history)
 
 

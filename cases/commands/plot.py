@@ -18,12 +18,13 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from railwear import hdf5
+    from railwear._atomic import check_writable
     from railwear.cases.run import plot_result
 
-    if not args.result.exists():
-        raise FileNotFoundError(f"{args.result}: no such result file")
-    hdf5.open_file(args.result, kind="run").close()     # foreign or newer file: one line, exit 2
-    files = plot_result(args.result, args.out or args.result.parent)
+    hdf5.open_file(args.result, kind="run").close()     # missing, foreign, newer, not HDF5: one line
+    out = args.out or args.result.parent
+    check_writable(out, folder=True, what="--out")
+    files = plot_result(args.result, out)                # damage further in: one line too
     say = report(args)
     for f in files:
         say(f"figure: {f}")
