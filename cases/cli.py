@@ -17,6 +17,7 @@ import argparse
 import importlib
 import logging
 import os
+import re
 import sys
 
 from railwear.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK,
@@ -132,9 +133,38 @@ def _silence_stdout() -> None:
         pass
 
 
+#: options whose value may start with '-' (a negative number): argparse would take
+#: ``--stretch -1:0.3`` for two options, so the pair is glued to ``--stretch=-1:0.3`` first
+#: (and the value is then checked, and refused with a reason, by the command)
+NEGATIVE_VALUE_OPTIONS = ("--stretch",)
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def glue_negative_values(argv: list[str]) -> list[str]:
+    """``[..., "--stretch", "-1:0.3", ...]`` -> ``[..., "--stretch=-1:0.3", ...]`` (not after ``--``)."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--":
+            out.extend(argv[i:])
+            break
+        if a in NEGATIVE_VALUE_OPTIONS and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     cmd = f"railwear {args.command}"
     try:
+        if not getattr(args, "json_checked_by_command", False):
+            from railwear.cases.commands._common import check_json
+
+            check_json(args)     # --json PATH must be writable before the command's work
         return int(args.func(args) or 0)
     except RailwearError as exc:
         print(f"{cmd}: error: {exc.one_line()}", file=sys.stderr)
@@ -166,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     _select_agg_backend()
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = parser.parse_args(glue_negative_values(sys.argv[1:] if argv is None else list(argv)))
         _setup_logging(args.quiet, args.verbose)
         if not getattr(args, "func", None):
             parser.print_help(sys.stderr)

@@ -104,6 +104,44 @@ def _straight_start(line, s0: float) -> float:
     return float(grid[hits[-1]]) if hits.size else float(line.s_start)
 
 
+#: a stretch may end this far past the end of the line [m] (a km value written to 3 decimals)
+STRETCH_END_TOLERANCE = 0.5
+
+
+def min_stretch_length() -> float:
+    """The shortest stretch the dynamics can run [m]: the car body starts 10 m in and stops 16 m
+    before the end (:mod:`wagon_model.simulate`), plus 1 m."""
+    from railwear.wagon_model.simulate import END_MARGIN, START_OFFSET
+
+    return START_OFFSET + END_MARGIN + 1.0
+
+
+def stretch_problem(line, s0: float, s1: float) -> str | None:
+    """Why the stretch ``[s0, s1]`` [m] cannot be run on ``line`` (one line naming the line's
+    length), or None. Refused: non-finite ends, ``s0 >= s1``, a start before the line's start, a
+    stretch wholly or partly past its end (never clipped silently; up to
+    :data:`STRETCH_END_TOLERANCE` is rounding) and one shorter than :func:`min_stretch_length`."""
+    a, b = float(line.s_start), float(line.s_end)
+    name = Path(line.source).name if line.source else "the line"
+    length = (f"the line {name} is {(b - a) / 1e3:.3f} km long"
+              + (f" ({a / 1e3:.3f} … {b / 1e3:.3f} km)" if a != 0.0 else ""))
+    km = f"[{s0 / 1e3:g}, {s1 / 1e3:g}] km"
+    if not (math.isfinite(s0) and math.isfinite(s1)):
+        return f"stretch {km}: the ends must be finite numbers; {length}"
+    if s0 >= s1:
+        return f"stretch {km}: needs start < end; {length}"
+    if s0 < a - 1e-9:
+        return f"stretch {km} starts before the start of the line: {length}"
+    if s0 >= b - 1e-9:
+        return f"stretch {km} lies beyond the end of the line: {length}"
+    if s1 > b + STRETCH_END_TOLERANCE:
+        return f"stretch {km} ends past the end of the line (it is not clipped): {length}"
+    if min(s1, b) - s0 < min_stretch_length():
+        return (f"stretch {km} is shorter than the {min_stretch_length():.0f} m the wagon needs "
+                f"on the track; {length}")
+    return None
+
+
 @dataclass
 class Route:
     """The stretch as the dynamics runs it: track sample and speed profile for both directions."""
@@ -118,7 +156,15 @@ class Route:
 
 
 def build_route(line, stretch, ds: float = 0.05) -> Route:
+    """The track samples and speed profiles of ``stretch`` (s0, s1) [m] (None: the whole line),
+    both directions. Raises :class:`cases.line.LineError` for a stretch :func:`stretch_problem`
+    refuses (an end within :data:`STRETCH_END_TOLERANCE` past the line end is the end)."""
+    from railwear.cases.line import LineError
+
     s0, s1 = stretch if stretch is not None else (line.s_start, line.s_end)
+    reason = stretch_problem(line, s0, s1)
+    if reason:
+        raise LineError(reason, line.source)
     s0, s1 = max(s0, line.s_start), min(s1, line.s_end)
     start = _straight_start(line, s0)
     sub = line.stretch(start, s1)
@@ -220,9 +266,17 @@ def _keep_range(keep: np.ndarray):
 
 
 def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None,
-             progress=None, workers: int = 1) -> ResultSummary:
+             progress=None, workers: int = 1, stretch_key: str = "stretch") -> ResultSummary:
     """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
-    enabled, the figures. ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
+    enabled, the figures.
+
+    Before anything is created or simulated, the inputs are checked (line file, the stretch
+    against the line's length, profiles, wagon) and the output folder for writability: bad input
+    raises a :class:`railwear.errors.RailwearError` (one line; ``ConfigError`` at
+    ``stretch_key`` for a bad ``stretch``, at ``line.stretch_km`` for the case's own) and no
+    folder is made. Ctrl-C (KeyboardInterrupt) ends the run without a result file.
+
+    ``stretch`` (s0, s1) [m] overrides the case's stretch; ``fail_after``
     (tests) raises inside the loop after that many iterations to exercise the failure path;
     ``progress(iteration, direction, km, km_total)`` is called as each dynamics pass advances
     (every 10 m; the bar, unless ``quiet``, shows the same). ``workers`` > 1 splits each dynamics
@@ -239,17 +293,32 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     from railwear.wear.errors import WearError
     from railwear.wear.loop import LoopSettings, wear_loop
 
+    from railwear._atomic import check_writable
+    from railwear.cases.config import ConfigError
+    from railwear.errors import OutputError
+
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else Path(case.output.folder)
-    out.mkdir(parents=True, exist_ok=True)
     result_file = out / f"{case.name}.h5"
+    # the inputs first: nothing is created for a case that is then refused
     line = load_line(case.line.file, v_stop_kmh=case.line.v_stop * 3.6)
-    route = build_route(line, stretch or case.line.stretch)
+    span = stretch if stretch is not None else case.line.stretch
+    if span is not None:
+        reason = stretch_problem(line, *span)
+        if reason:
+            raise ConfigError(case.source, stretch_key if stretch is not None else "line.stretch_km", reason)
+    route = build_route(line, span)
     stretch_len = route.s1 - route.s0
     profiles0 = wheel_profiles(case)
     rail = rail_source(case)
     wg = wagon(case)
     irr = None if case.track.irregularity == "none" else TrackIrregularities(case.track.irregularity, case.track.seed)
+    # then the outputs, before the (long) simulation: a result that cannot be written is refused now
+    check_writable(result_file, what="output file")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"output folder {out}: {exc.strerror or exc}") from None
     creep_table(wg.poisson_ratio)
     if case.wear.mileage is not None:
         mileage = case.wear.mileage
@@ -337,10 +406,14 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t_start
-    write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
-                 loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
-                 thin=thin, samples_thinned=loop is not None and loop.last_samples is state["thinned"],
-                 history=history)
+    try:
+        write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
+                     loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
+                     thin=thin, samples_thinned=loop is not None and loop.last_samples is state["thinned"],
+                     history=history)
+    except OSError as exc:      # the folder went away or filled up during the run
+        raise OutputError(f"output file {result_file}: cannot write the {status} run's result: "
+                          f"{exc.strerror or ' '.join(str(exc).split())}") from None
     areas = {}
     total = 0.0
     if loop is not None and loop.iterations:

@@ -479,12 +479,33 @@ def _check_runs(sweep: Sweep, base_case) -> None:
             raise SweepError(src, "design", f"run {j + 1} repeats run {seen[key] + 1} ({shown}): "
                                             f"remove the duplicate point or value")
         seen[key] = j
+    lines: dict = {}
     for j, row in enumerate(rows):
         overrides = {**sweep.overrides, **{p.path: v for p, v in zip(sweep.parameters, row)}}
         try:
-            base_case.with_overrides(overrides)
+            case = base_case.with_overrides(overrides)
         except ConfigError as exc:
             raise SweepError(src, _param_key(sweep, exc.key, j), f"run {j + 1}: {exc.reason}") from None
+        if case.line.stretch is not None:      # the stretch must lie on the run's line
+            reason = _stretch_reason(case, lines)
+            if reason:
+                raise SweepError(src, _param_key(sweep, "line.stretch_km", j), f"run {j + 1}: {reason}")
+
+
+def _stretch_reason(case, lines: dict) -> str | None:
+    """:func:`cases.run.stretch_problem` of the case's stretch on its line (lines loaded once per
+    file and stop speed, kept in ``lines``); a line file that does not load is left to the run."""
+    from railwear.cases.line import LineError, load_line
+    from railwear.cases.run import stretch_problem
+
+    key = (str(case.line.file), case.line.v_stop)
+    if key not in lines:
+        try:
+            lines[key] = load_line(case.line.file, v_stop_kmh=case.line.v_stop * 3.6)
+        except LineError:
+            lines[key] = None
+    line = lines[key]
+    return None if line is None else stretch_problem(line, *case.line.stretch)
 
 
 def _param_key(sweep: Sweep, case_key: str, run: int) -> str:
@@ -913,10 +934,18 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
     LocalCluster with ``workers`` (default: one per core, at most one per pending run) single-
     threaded worker processes, scheduler on 127.0.0.1, no dashboard.
     """
+    from railwear._atomic import check_writable, clean_stale_temp
+    from railwear.errors import OutputError
+
     t0 = time.perf_counter()
     specs = expand(sweep)
     folder = sweep.folder_abs()
-    folder.mkdir(parents=True, exist_ok=True)
+    check_writable(folder, folder=True, what="sweep folder")   # before any run, not after them
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"sweep folder {folder}: {exc.strerror or exc}") from None
+    clean_stale_temp(folder)        # temporary files of runs killed in an earlier attempt
     records: dict[int, RunRecord] = {}
     todo: list[RunSpec] = []
     for spec in specs:

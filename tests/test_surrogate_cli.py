@@ -26,6 +26,7 @@ def paper_files():
 def test_cli_paper_table_end_to_end(paper_files, tmp_path, capsys):
     t3, t4 = paper_files
     out, plots = tmp_path / "res" / "surrogate.json", tmp_path / "figs"
+    out.parent.mkdir()          # --json never creates its folder (issue 18); --plot does
     rc = main(["surrogate", str(t3), "--inputs", "a,k_outer_kN_per_m", "--output", "wear_area_mm2",
                "--predict", str(t4), "--observed", "wear_area_ksm_mm2", "--optimum",
                "--infill", "3", "--plot", str(plots), "--json", str(out), "--seed", "41"])

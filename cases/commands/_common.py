@@ -34,8 +34,30 @@ def report(args):
     return print
 
 
-def write_json(args, data, what: str = "numbers", **dumps_kw) -> None:
-    """Write ``data`` to ``args.json`` (a path: atomically; ``-``: stdout); nothing without it."""
+def _same_folder(a, b) -> bool:
+    try:
+        return Path(a).expanduser().resolve() == Path(b).expanduser().resolve()
+    except OSError:
+        return False
+
+
+def check_json(args, creates=None) -> None:
+    """Before the command's work: ``--json PATH`` must be writable and its folder must exist,
+    unless it is ``creates`` (the output folder the command makes). Raises
+    :class:`railwear.errors.OutputError`. Missing folders are never created for the JSON."""
+    dest = getattr(args, "json", None)
+    if dest is None or dest == STDOUT:
+        return
+    from railwear._atomic import check_writable
+
+    allowed = creates is not None and _same_folder(Path(dest).parent, creates)
+    check_writable(dest, create=allowed, what="--json")
+
+
+def write_json(args, data, what: str = "numbers", *, done: str | None = None, **dumps_kw) -> None:
+    """Write ``data`` to ``args.json`` (a path: atomically, into an existing folder; ``-``:
+    stdout); nothing without it. A failure is an :class:`railwear.errors.OutputError` naming the
+    path and, with ``done``, what was already achieved (e.g. the run's result file)."""
     dest = getattr(args, "json", None)
     if dest is None:
         return
@@ -46,10 +68,18 @@ def write_json(args, data, what: str = "numbers", **dumps_kw) -> None:
     if dest == STDOUT:
         sys.stdout.write(text)
         return
-    from railwear._atomic import atomic_write
+    from railwear._atomic import atomic_write, check_writable
+    from railwear.errors import OutputError
 
-    with atomic_write(dest, "w") as fh:
-        fh.write(text)
+    note = f" ({done})" if done else ""
+    try:
+        check_writable(dest, create=False, what="--json")
+        with atomic_write(dest, "w") as fh:
+            fh.write(text)
+    except OutputError as exc:
+        raise OutputError(f"{exc}{note}") from None
+    except OSError as exc:
+        raise OutputError(f"--json {dest}: {exc.strerror or ' '.join(str(exc).split())}{note}") from None
     log.info("%s: %s", what, dest)
 
 

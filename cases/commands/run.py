@@ -8,12 +8,12 @@ from railwear.cases.commands._common import add_json, report, write_json
 
 
 def _stretch(text: str):
+    """``S0:S1`` [km] -> (s0, s1) [m]; only the form is checked here, the values against the
+    line (finite, start < end, inside the line) before the run (:func:`cases.run.run_case`)."""
     try:
         a, b = (float(v) for v in text.split(":"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"--stretch '{text}' is not of the form S0:S1 (km)") from None
-    if not (0 <= a < b):
-        raise argparse.ArgumentTypeError(f"--stretch {text}: needs 0 <= S0 < S1 (km)")
     return a * 1e3, b * 1e3
 
 
@@ -26,15 +26,16 @@ def add_parser(sub) -> None:
     p.add_argument("case", type=Path, help="case file (TOML); 'railwear examples' lists the shipped ones")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: the case's [output] folder)")
     p.add_argument("--stretch", type=_stretch, default=None, metavar="S0:S1",
-                   help="run only this stretch of the line, in km (e.g. 0:2.5)")
+                   help="run only this stretch of the line, in km (e.g. 0:2.5); it must lie on the line")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="split each dynamics pass into N chunks run on N processes (each chunk starts "
                         "100 m early, that lead-in discarded); default 1")
     add_json(p, "the summary")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, json_checked_by_command=True)
 
 
 def run(args) -> int:
+    from railwear.cases.commands._common import check_json
     from railwear.cases.config import load_case
     from railwear.cases.run import run_case
     from railwear.errors import EXIT_RUN_FAILED, UserInputError
@@ -42,9 +43,13 @@ def run(args) -> int:
     if args.workers < 1:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
     case = load_case(args.case)
-    summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet, workers=args.workers)
+    out = args.out if args.out is not None else case.output.folder
+    check_json(args, creates=out)        # before the run; the output folder is checked by run_case
+    summary = run_case(case, out_dir=args.out, stretch=args.stretch, quiet=args.quiet, workers=args.workers,
+                       stretch_key="--stretch")
     say = report(args)
     for line in summary.lines():
         say(line)
-    write_json(args, summary.as_dict(), "summary")
+    write_json(args, summary.as_dict(), "summary",
+               done=f"the run is {summary.status}, its result file {summary.result_file}")
     return 0 if summary.status == "complete" else EXIT_RUN_FAILED

@@ -50,16 +50,18 @@ def add_parser(sub) -> None:
                    help="skip runs whose result file is complete and matches (default: on)")
     p.add_argument("--dry-run", action="store_true", help="print the runs and exit")
     add_json(p, "the runs (id, values, status, reason) and the tables")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, json_checked_by_command=True)
 
 
 def run(args) -> int:
+    from railwear.cases.commands._common import check_json
     from railwear.cases.sweep import expand, load_sweep, run_sweep
     from railwear.errors import EXIT_RUN_FAILED, UserInputError
 
     if args.workers is not None and args.scheduler:
         raise UserInputError("--workers applies to the local cluster, not to --scheduler")
     sweep = load_sweep(args.sweep)
+    check_json(args, creates=None if args.dry_run else sweep.folder_abs())   # before any run
     specs = expand(sweep)
     cols = sweep.columns
     say = report(args)
@@ -93,5 +95,5 @@ def run(args) -> int:
                                 "reason": r.reason, "result_file": str(r.result_file), "skipped": r.skipped}
                                for r in res.records],
                       "tables": {"csv": str(csv_path), "hdf5": str(h5_path), "surrogate": str(sur_path)}},
-               "runs", default=str)
+               "runs", default=str, done=f"the sweep finished; its table is {csv_path}")
     return 0 if res.n_failed == 0 else EXIT_RUN_FAILED
