@@ -138,6 +138,14 @@ def _call(i: int):
             return "error", SimulationError(f"chunk {i + 1}: {type(exc).__name__}: {exc}", "chunks")
 
 
+def _ignore_sigint() -> None:
+    """Pool initializer: Ctrl-C reaches the whole process group; only the parent handles it (it
+    leaves the pool, which terminates the workers), the workers print no tracebacks."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def fork_available() -> bool:
     return "fork" in mp.get_all_start_methods()
 
@@ -164,7 +172,7 @@ def run_chunks(job, n_chunks: int, workers: int, progress=None, poll: float = 0.
     ctx = mp.get_context("fork")
     _JOB, _PROGRESS = job, ctx.Array("d", n_chunks, lock=False)
     try:
-        with ctx.Pool(min(workers, n_chunks)) as pool:
+        with ctx.Pool(min(workers, n_chunks), initializer=_ignore_sigint) as pool:
             pending = pool.map_async(_call, range(n_chunks), chunksize=1)
             while not pending.ready():
                 pending.wait(poll)

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from railwear._interrupt import deferred_interrupt
 from railwear.contact.geometry import ContactTable
 from railwear.wagon_model.errors import DerailmentError, SimulationError
 from railwear.wagon_model.parameters import LoadState, RigidBody, SgnssWagon
@@ -506,6 +507,8 @@ class WagonModel:
         cur = exu.ConfigurationType.Current
 
         def post_step(mbs, t):
+            if intr.requested:      # Ctrl-C: stop the solver; KeyboardInterrupt after it returned
+                return False
             state["step"] += 1
             state["t_last"] = t
             # friction with stick: commit the sliders of the converged step (the last residual
@@ -569,19 +572,24 @@ class WagonModel:
         threshold = getattr(_exsolver, "solverCheckMemoryAllocationsThreshold", None)
         if threshold is not None:
             _exsolver.solverCheckMemoryAllocationsThreshold = math.inf
-        try:
-            ok = exu.SolveDynamic(self.mbs, ss, solverType=exu.DynamicSolverType.GeneralizedAlpha,
-                                  showHints=False, showCausingItems=False)
-        except Exception as exc:  # Exudyn raises on Newton failure (and when a post-step stop is requested)
-            if not state["done"]:
-                state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0], "solver")
-        finally:
-            if threshold is not None:
-                _exsolver.solverCheckMemoryAllocationsThreshold = threshold
-            # the post-step function holds this run's sample buffers; Exudyn keeps a reference
-            # to it that Python's garbage collector cannot see, so leaving it set would keep the
-            # buffers (and through them every past run's samples) alive for good
-            self.mbs.SetPostStepUserFunction(0)
+        # a KeyboardInterrupt inside a user function would come back from Exudyn as a solver
+        # failure: Ctrl-C only sets a flag here, the post-step hook stops the solver, and the
+        # block raises KeyboardInterrupt when it is left (the run is interrupted, not failed)
+        with deferred_interrupt() as intr:
+            try:
+                ok = exu.SolveDynamic(self.mbs, ss, solverType=exu.DynamicSolverType.GeneralizedAlpha,
+                                      showHints=False, showCausingItems=False)
+            except Exception as exc:  # Exudyn raises on Newton failure (and when a post-step stop is requested)
+                if not state["done"]:
+                    state["error"] = state["error"] or SimulationError(f"solver failure: {exc}".splitlines()[0],
+                                                                       "solver")
+            finally:
+                if threshold is not None:
+                    _exsolver.solverCheckMemoryAllocationsThreshold = threshold
+                # the post-step function holds this run's sample buffers; Exudyn keeps a reference
+                # to it that Python's garbage collector cannot see, so leaving it set would keep the
+                # buffers (and through them every past run's samples) alive for good
+                self.mbs.SetPostStepUserFunction(0)
         wall = _time.perf_counter() - t0
         if state["error"] is None and (ok or state["done"]):
             # the next run continues from the reached state
