@@ -1011,11 +1011,25 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
         client = Client(scheduler)
         mode = "scheduler"
     else:
+        import signal
+        import threading
+
+        from railwear.cases._dask_plugins import IgnoreSigint
+
         n = workers or min(default_workers(), len(todo))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                               silence_logs=logging.ERROR)
-        client = Client(cluster)
+        # the workers are spawned ignoring SIGINT (inherited; the plugin keeps it so for workers
+        # a nanny restarts): Ctrl-C is this process's to handle (stop, write the table, close)
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
+            client.register_plugin(IgnoreSigint())
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         mode = "local-cluster"
     if cluster is not None:
         n_workers = len(cluster.workers)
@@ -1024,8 +1038,8 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
             n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
         except TypeError:  # older distributed: no n_workers argument
             n_workers = len(client.scheduler_info().get("workers", {}))
+    futures = {}
     try:
-        futures = {}
         for spec in todo:
             fut = client.submit(execute_run, *args(spec), numba_threads=1, checks=sweep.checks,
                                 key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
@@ -1040,6 +1054,15 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
             except Exception as exc:  # noqa: BLE001 - crashed after the retries, or a lost worker
                 rec = _crash_record(spec, exc, sweep.retries + 1, sweep)
             done(rec)
+    except BaseException:
+        # Ctrl-C (or an error here): the runs not yet started are cancelled (one running on a
+        # worker finishes its atomic write or is lost with its worker; a rerun resumes)
+        if futures:
+            try:
+                client.cancel(list(futures))
+            except Exception:  # noqa: BLE001 - the cluster may be going away already
+                pass
+        raise
     finally:
         if own_client:
             try:
