@@ -66,6 +66,8 @@ __all__ = [
 K_TOTAL_KN_PER_M = 1306.0
 #: upper limit of k_outer + k_inner [kN/m]
 K_SUM_MAX_KN_PER_M = 2000.0
+#: largest case file read [bytes] (a case is a few kB; a bigger file is not a case file)
+MAX_CASE_BYTES = 1 << 20
 #: wheel names: wheelset 1…4 (1 = leading in the forward direction), L/R = left/right
 WHEEL_POSITIONS = tuple(f"{i}{side}" for i in range(1, 5) for side in "LR")
 
@@ -857,6 +859,10 @@ def load_case(path) -> Case:
     """Read and validate a TOML case file; raises :class:`ConfigError` (one line)."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_CASE_BYTES:
+            raise ConfigError(path, "(file)", f"{size} bytes, larger than the {MAX_CASE_BYTES >> 10} KiB a case "
+                                              f"file may have: is it a case file?")
         raw = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError(path, "(file)", "no such case file") from None

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from railwear._atomic import save_figure
-from railwear.errors import RailwearError
+from railwear.errors import RailwearError, quote
 from railwear.wagon_model.errors import TrackError
 from railwear.wagon_model.track import Segment, Track, equilibrium_superelevation
 
@@ -53,6 +53,14 @@ MAX_SPEED_KMH = 160.0      #: [A] plausibility limit of a line speed
 MAX_SUPERELEVATION_MM = 200.0
 MIN_RADIUS_M = 50.0
 MIN_INCLINATION_N = 10.0   #: 1:10 is the steepest rail inclination accepted by Track (tan δ ≤ 0.1)
+#: [A] longest line accepted [m] (Rübeland: 15.7 km); the speed profile has a node every metre,
+#: so a length typed in mm or a garbage number (1e30 m) would exhaust the memory
+MAX_LINE_LENGTH_M = 1_000_000.0
+#: [A] most data rows of a line file (a 1000 km survey at 5 m spacing); loading 200 000 rows
+#: takes a few seconds
+MAX_ROWS = 200_000
+#: largest line file read [bytes]
+MAX_FILE_BYTES = 64 << 20
 INCLINATION_RAMP_M = 10.0  #: [A] length over which the rail inclination changes between segments
 
 _INCL_RE = re.compile(r"^\s*1\s*:\s*([0-9]+(?:\.[0-9]*)?)\s*$")
@@ -214,16 +222,16 @@ def _num(text: str, file, lineno, column, *, allow_empty=False):
     try:
         v = float(t)
     except ValueError:
-        raise LineError(f"not a number: {t!r}", file, lineno, column) from None
+        raise LineError(f"not a number: {quote(t)}", file, lineno, column) from None
     if not math.isfinite(v):
-        raise LineError(f"must be finite, got {t!r}", file, lineno, column)
+        raise LineError(f"must be finite, got {quote(t)}", file, lineno, column)
     return v
 
 
 def _inclination(text: str, file, lineno, column="inclination") -> float:
     m = _INCL_RE.match(text)
     if not m:
-        raise LineError(f"rail inclination must be of the form 1:n (e.g. 1:40), got {text.strip()!r}",
+        raise LineError(f"rail inclination must be of the form 1:n (e.g. 1:40), got {quote(text.strip())}",
                         file, lineno, column)
     n = float(m.group(1))
     if not n >= MIN_INCLINATION_N:
@@ -250,6 +258,9 @@ def _superelevation(text, file, lineno, column="superelevation_mm") -> float:
 def _read_rows(path: Path):
     """(name or None, header (lineno, fields), rows [(lineno, fields)])."""
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise LineError(f"{size} bytes, larger than the {MAX_FILE_BYTES >> 20} MiB a line file may have", path)
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise LineError(f"not UTF-8 text ({exc.reason})", path) from None
@@ -267,6 +278,8 @@ def _read_rows(path: Path):
         if header is None:
             header = (lineno, [f.strip().lower() for f in fields])
         else:
+            if len(rows) >= MAX_ROWS:
+                raise LineError(f"more than {MAX_ROWS} data rows (the most a line file may have)", path, lineno)
             rows.append((lineno, fields))
     if header is None:
         raise LineError("no header row", path)
@@ -277,8 +290,8 @@ def _columns(path, header, required):
     lineno, cols = header
     for c in cols:
         if c not in required and c not in OPTIONAL_COLUMNS:
-            raise LineError(f"unknown column {c!r} (expected {', '.join(required)}[, label])",
-                            path, lineno, c)
+            raise LineError(f"unknown column {quote(c, 40)} (expected {', '.join(required)}[, label])",
+                            path, lineno, c[:40])
     for c in required:
         if c not in cols:
             raise LineError(f"required column missing (header: {', '.join(cols)})", path, lineno, c)
@@ -316,11 +329,14 @@ def _parse_segments(path, header, rows):
                 labels.append((s, label))
             continue
         if kind not in KINDS:
-            raise LineError(f"unknown kind {kind!r} (expected {', '.join(KINDS + MARKERS)})",
+            raise LineError(f"unknown kind {quote(kind, 40)} (expected {', '.join(KINDS + MARKERS)})",
                             path, lineno, "kind")
         length = _num(_get(f, idx, "length_m"), path, lineno, "length_m")
         if not length > 0.0:
             raise LineError(f"length must be > 0 m, got {length:g}", path, lineno, "length_m")
+        if s + length > MAX_LINE_LENGTH_M:
+            raise LineError(f"the line would be {(s + length) / 1e3:g} km long, more than the "
+                            f"{MAX_LINE_LENGTH_M / 1e3:g} km accepted (a length in mm?)", path, lineno, "length_m")
         r = _num(_get(f, idx, "radius_m"), path, lineno, "radius_m", allow_empty=True)
         if kind == "arc" and r is None:
             raise LineError("an arc needs a radius", path, lineno, "radius_m")
@@ -397,6 +413,9 @@ def _parse_samples(path, header, rows):
     for lineno, f in rows:
         _check_width(path, lineno, f, idx)
         si = _num(_get(f, idx, "s_m"), path, lineno, "s_m")
+        if s and si - s[0] > MAX_LINE_LENGTH_M:
+            raise LineError(f"the line would be {(si - s[0]) / 1e3:g} km long, more than the "
+                            f"{MAX_LINE_LENGTH_M / 1e3:g} km accepted (s in mm?)", path, lineno, "s_m")
         if s and not si > s[-1]:
             raise LineError(f"s must increase strictly (previous {s[-1]:g} m, got {si:g})", path, lineno, "s_m")
         ki = _num(_get(f, idx, "curvature_1pkm"), path, lineno, "curvature_1pkm") / 1000.0

@@ -393,8 +393,14 @@ class Sweep:
 def load_sweep(path) -> Sweep:
     """Read and validate a sweep file (and its base case); one-line :class:`SweepError`
     (a broken base case raises its own :class:`~cases.config.ConfigError`)."""
+    from railwear.cases.config import MAX_CASE_BYTES
+
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_CASE_BYTES:
+            raise SweepError(path, "(file)", f"{size} bytes, larger than the {MAX_CASE_BYTES >> 10} KiB a sweep "
+                                             f"file may have: is it a sweep file?")
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise SweepError(path, "(file)", "no such sweep file") from None

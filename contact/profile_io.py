@@ -24,6 +24,7 @@ import numpy as np
 from railwear._atomic import atomic_write
 from railwear.contact.errors import ProfileError
 from railwear.contact.profiles import MM, RailProfile, WheelProfile
+from railwear.errors import quote
 
 _SPLINE_DEFAULTS = {"shift.y": 0.0, "shift.z": 0.0, "rotate": 0.0, "bound.y.min": 1.0,
                     "bound.y.max": 0.0, "bound.z.min": 1.0, "bound.z.max": 0.0, "mirror.y": 0.0,
@@ -35,9 +36,9 @@ def _number(text: str, path: str, lineno: int, what: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise ProfileError(f"non-numeric {what} '{text}'", path, lineno) from None
+        raise ProfileError(f"non-numeric {what} {quote(text)}", path, lineno) from None
     if not math.isfinite(v):
-        raise ProfileError(f"{what} is {text} (not finite)", path, lineno)
+        raise ProfileError(f"{what} is {quote(text)} (not finite)", path, lineno)
     return v
 
 
@@ -50,7 +51,8 @@ def _segments_intersect(y: np.ndarray, z: np.ndarray) -> tuple[int, int] | None:
     turns back in y at the flange has few of them).
     """
     n = y.size - 1
-    d = np.diff(y)
+    with np.errstate(over="ignore", invalid="ignore"):
+        d = np.diff(y)
     if n < 3 or np.all(d > 0) or np.all(d < 0):
         return None
     lo, hi = np.minimum(y[:-1], y[1:]), np.maximum(y[:-1], y[1:])
@@ -77,9 +79,11 @@ def _segments_intersect(y: np.ndarray, z: np.ndarray) -> tuple[int, int] | None:
             ri = np.stack([y[i + 1] - y[i], z[i + 1] - z[i]], 1)
             qj = np.stack([y[j], z[j]], 1)
             sj = np.stack([y[j + 1] - y[j], z[j + 1] - z[j]], 1)
-            denom = ri[:, 0] * sj[:, 1] - ri[:, 1] * sj[:, 0]
-            qp = qj - pi
-            with np.errstate(divide="ignore", invalid="ignore"):
+            # garbage coordinates (1e300) overflow to inf/nan: no hit there, and no numpy warning
+            # (the plausibility check refuses such a profile with its reason)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                denom = ri[:, 0] * sj[:, 1] - ri[:, 1] * sj[:, 0]
+                qp = qj - pi
                 t = (qp[:, 0] * sj[:, 1] - qp[:, 1] * sj[:, 0]) / denom
                 u = (qp[:, 0] * ri[:, 1] - qp[:, 1] * ri[:, 0]) / denom
             hit = (denom != 0) & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12)
@@ -92,6 +96,21 @@ def _segments_intersect(y: np.ndarray, z: np.ndarray) -> tuple[int, int] | None:
 
 #: most points a profile file may hold (measured profiles have 10³–10⁴; resample finer ones)
 MAX_POINTS = 20_000
+#: largest profile file read [bytes] (20 000 points and a header are ~1 MB)
+MAX_FILE_BYTES = 16 << 20
+
+
+def _read_lines(path: str) -> list[str]:
+    """The lines of a profile file (undecodable bytes replaced); one-line ProfileError for an
+    unreadable or oversized file."""
+    try:
+        size = Path(path).stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ProfileError(f"{size} bytes, larger than the {MAX_FILE_BYTES >> 20} MiB a profile file may "
+                               f"have (at most {MAX_POINTS} points)", path)
+        return Path(path).read_text(errors="replace").splitlines()
+    except OSError as exc:
+        raise ProfileError(f"cannot read: {exc.strerror or exc}", path) from None
 #: plausible extent of a profile [m]: (least, largest lateral width), largest height span
 WHEEL_WIDTH = (0.040, 0.250)      # S1002: ~135 mm from flange back to field-side chamfer
 WHEEL_HEIGHT_MAX = 0.060          # radius offset span: flange height (≤ ~36 mm) + tread fall
@@ -105,14 +124,15 @@ def check_plausible(y: np.ndarray, z: np.ndarray, kind: str, path: str, lines: n
     (mm read as m or the reverse) or a spike. ``unit_hint`` ends the unit message (how the file's
     unit is set)."""
     (w_lo, w_hi), h_max = (WHEEL_WIDTH, WHEEL_HEIGHT_MAX) if kind == "wheel" else (RAIL_WIDTH, RAIL_HEIGHT_MAX)
-    width = float(y.max() - y.min())
+    with np.errstate(over="ignore", invalid="ignore"):      # 1e308 - (-1e308): inf, refused below
+        width = float(y.max() - y.min())
+        span = float(z.max() - z.min())
     if not w_lo <= width <= w_hi:
         guess = ("the data look like mm read as metres" if w_lo <= width / 1000 <= w_hi else
                  "the data look like metres read as mm" if w_lo <= width * 1000 <= w_hi else
                  "wrong unit or wrong columns?")
         raise ProfileError(f"the {kind} profile is {width / MM:.6g} mm wide, a {kind} is "
                            f"{w_lo / MM:g}–{w_hi / MM:g} mm: {guess}{unit_hint}", path)
-    span = float(z.max() - z.min())
     if span > h_max:
         k = int(np.argmax(np.abs(z - np.median(z))))
         where = int(lines[k]) if lines is not None else None
@@ -147,10 +167,7 @@ def _finish(y: np.ndarray, z: np.ndarray, lines: np.ndarray, path: str):
 def read_simpack(path, kind: str | None = None) -> WheelProfile | RailProfile:
     """Read a SIMPACK ``.prw``/``.prr`` profile; ``kind`` 'wheel'/'rail' overrides header.type."""
     path = str(path)
-    try:
-        text = Path(path).read_text(errors="replace").splitlines()
-    except OSError as exc:
-        raise ProfileError(f"cannot read: {exc.strerror or exc}", path) from None
+    text = _read_lines(path)
     header: dict[str, float] = {}
     options = dict(_SPLINE_DEFAULTS)
     rows, row_lines = [], []
@@ -163,14 +180,14 @@ def read_simpack(path, kind: str | None = None) -> WheelProfile | RailProfile:
         low = line.lower()
         if low in ("header.begin", "spline.begin", "point.begin"):
             if block is not None and not (block == "spline" and low == "point.begin"):
-                raise ProfileError(f"'{line}' inside the {block} block", path, lineno)
+                raise ProfileError(f"{quote(line)} inside the {block} block", path, lineno)
             block = low.split(".")[0]
             seen.add(low)
             continue
         if low in ("header.end", "spline.end", "point.end"):
             expected = {"header.end": "header", "spline.end": "spline", "point.end": "point"}[low]
             if block != expected:
-                raise ProfileError(f"'{line}' without a matching '{expected}.begin'", path, lineno)
+                raise ProfileError(f"{quote(line)} without a matching '{expected}.begin'", path, lineno)
             block = "spline" if low == "point.end" else None
             seen.add(low)
             continue
@@ -182,15 +199,15 @@ def read_simpack(path, kind: str | None = None) -> WheelProfile | RailProfile:
             row_lines.append(lineno)
         elif block in ("header", "spline"):
             if "=" not in line:
-                raise ProfileError(f"expected 'key = value', found '{line}'", path, lineno)
+                raise ProfileError(f"expected 'key = value', found {quote(line)}", path, lineno)
             key, value = (p.strip() for p in line.split("=", 1))
             key = key.lower()
             if key in ("file", "comment", "units.len", "units.ang"):
                 continue
             target = header if block == "header" else options
-            target[key] = _number(value.strip("'\""), path, lineno, f"value of '{key}'")
+            target[key] = _number(value.strip("'\""), path, lineno, f"value of {quote(key, 40)}")
         else:
-            raise ProfileError(f"unexpected text outside any block: '{line}'", path, lineno)
+            raise ProfileError(f"unexpected text outside any block: {quote(line)}", path, lineno)
     for required in ("header.begin", "header.end", "spline.begin", "spline.end", "point.begin", "point.end"):
         if required not in seen:
             raise ProfileError(f"missing '{required}'", path)
@@ -239,10 +256,7 @@ def read_csv(path, kind: str) -> WheelProfile | RailProfile:
     path = str(path)
     if kind not in ("wheel", "rail"):
         raise ProfileError(f"kind must be 'wheel' or 'rail', not {kind!r}")
-    try:
-        text = Path(path).read_text(errors="replace").splitlines()
-    except OSError as exc:
-        raise ProfileError(f"cannot read: {exc.strerror or exc}", path) from None
+    text = _read_lines(path)
     rows, row_lines = [], []
     first = True
     for lineno, raw in enumerate(text, start=1):
@@ -250,6 +264,8 @@ def read_csv(path, kind: str) -> WheelProfile | RailProfile:
         if not line:
             continue
         cols = [c for c in line.replace(";", ",").replace("\t", ",").replace(" ", ",").split(",") if c]
+        if not cols:                       # separators only (",,,")
+            raise ProfileError("row holds no values (separators only)", path, lineno)
         if first:
             first = False
             try:

@@ -24,7 +24,7 @@ imports nothing, so the command line can use it without loading numpy.
 """
 from __future__ import annotations
 
-__all__ = ["RailwearError", "RunFailedError", "UserInputError", "OutputError",
+__all__ = ["RailwearError", "RunFailedError", "UserInputError", "OutputError", "quote",
            "EXIT_OK", "EXIT_VERDICT_FAIL", "EXIT_BAD_INPUT", "EXIT_RUN_FAILED", "EXIT_INTERNAL",
            "EXIT_INTERRUPTED"]
 
@@ -34,6 +34,16 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 EXIT_INTERNAL = 4
 EXIT_INTERRUPTED = 130
+
+
+def quote(text, limit: int = 60) -> str:
+    """``text`` quoted for an error message: ``repr`` (control characters escaped), cut to about
+    ``limit`` characters with its length when longer (a message quoting a file's content stays
+    one short line, however long the offending line is)."""
+    text = str(text)
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}… ({len(text)} characters)"
 
 
 class RailwearError(Exception):

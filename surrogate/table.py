@@ -30,7 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
+from railwear.errors import quote
+
 from .errors import SurrogateError
+
+
+#: largest table file read [bytes]
+MAX_TABLE_BYTES = 64 << 20
+#: most samples a Kriging model is fitted to (it factorises an n × n matrix: 10 000 samples are
+#: 800 MB and minutes per fit)
+MAX_TRAINING_SAMPLES = 10_000
 
 
 @dataclass(frozen=True)
@@ -78,7 +87,7 @@ def _parse_cell(cell: str, *, source: str, column: str, line: int) -> float:
         return float(text)
     except ValueError:
         raise SurrogateError(
-            f"{source}: column '{column}', row {line}: not a number: {text!r}") from None
+            f"{source}: column {quote(column, 40)}, row {line}: not a number: {quote(text)}") from None
 
 
 def read_table(path: str | Path) -> ResultsTable:
@@ -88,6 +97,9 @@ def read_table(path: str | Path) -> ResultsTable:
     """
     path = Path(path)
     source = str(path)
+    if path.is_file() and path.stat().st_size > MAX_TABLE_BYTES:
+        raise SurrogateError(f"{source}: {path.stat().st_size} bytes, larger than the {MAX_TABLE_BYTES >> 20} MiB "
+                             f"a table may have")
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             raw = [(i + 1, line) for i, line in enumerate(fh)]
@@ -110,7 +122,7 @@ def read_table(path: str | Path) -> ResultsTable:
     seen: set[str] = set()
     for h in header:
         if h in seen:
-            raise SurrogateError(f"{source}: line {body[0][0]}: column '{h}' appears twice")
+            raise SurrogateError(f"{source}: line {body[0][0]}: column {quote(h, 40)} appears twice")
         seen.add(h)
     data, lines = [], []
     for (line_no, _), row in zip(body[1:], rows[1:]):
@@ -142,10 +154,12 @@ def resolve_column(name: str, columns: tuple[str, ...] | list[str], *, source: s
     if len(pref) == 1:
         return pref[0]
     available = ", ".join(columns)
+    if len(available) > 200:
+        available = f"{available[:200]}… ({len(columns)} columns)"
     if len(pref) > 1:
-        raise SurrogateError(f"{source}: {role} '{key}' is ambiguous: matches columns "
+        raise SurrogateError(f"{source}: {role} {quote(key, 40)} is ambiguous: matches columns "
                              f"{', '.join(pref)}; give the full name")
-    raise SurrogateError(f"{source}: missing {role} '{key}' (columns: {available})")
+    raise SurrogateError(f"{source}: missing {role} {quote(key, 40)} (columns: {available})")
 
 
 def _check_finite(table: ResultsTable, names: list[str], arr: np.ndarray) -> None:
@@ -180,6 +194,9 @@ def training_arrays(table: ResultsTable, inputs: list[str] | tuple[str, ...], ou
     y = table.data[:, table.columns.index(out_name)]
     _check_finite(table, in_names + [out_name], np.column_stack([X, y]))
     n, d = X.shape
+    if n > MAX_TRAINING_SAMPLES:
+        raise SurrogateError(f"{table.name}: {n} samples, more than the {MAX_TRAINING_SAMPLES} a Kriging model "
+                             f"is fitted to (it factorises an n × n matrix): thin the table")
     if n < d + 2:
         raise SurrogateError(f"{table.name}: {n} samples, need at least {d + 2} "
                              f"(number of inputs + 2) to fit a Kriging model")
