@@ -1,11 +1,17 @@
-"""Shared test helpers: where the project's reference data live (../shared/reference).
+"""Shared test helpers: where the project's reference data live (../shared/reference), and the
+fuzz suite's long profile.
 
 Tests that need the shared reference data use the ``reference_dir`` fixture (or
 ``require_reference(...)``) and are skipped with a clear reason when the folder is absent, so a
 user who cloned only this repository still runs every core physics test.
+
+``pytest --fuzz-long`` (or ``RAILWEAR_FUZZ_LONG=1``) runs the fuzz suite (``test_fuzz.py``) with
+1000 examples per format instead of its quick default; the examples run per format and their
+outcomes are printed at the end.
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -25,3 +31,26 @@ def require_reference(*relative: str) -> Path:
 @pytest.fixture
 def reference_dir() -> Path:
     return require_reference()
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true", default=False,
+                     help="fuzz suite: >= 1000 examples per input format (same as RAILWEAR_FUZZ_LONG=1)")
+
+
+def pytest_configure(config):
+    if config.getoption("--fuzz-long"):
+        os.environ["RAILWEAR_FUZZ_LONG"] = "1"      # read by test_fuzz.py when it is imported
+
+
+def pytest_terminal_summary(terminalreporter):
+    import sys
+
+    fuzz = sys.modules.get("test_fuzz")
+    stats = getattr(fuzz, "STATS", None)
+    if not stats:
+        return
+    terminalreporter.write_sep("-", f"fuzz examples per format ({'long' if fuzz.LONG else 'default'} profile)")
+    for fmt, counts in stats.items():
+        outcomes = ", ".join(f"{k} {v}" for k, v in counts.most_common())
+        terminalreporter.write_line(f"{fmt:8s} {sum(counts.values()):6d} examples: {outcomes}")
