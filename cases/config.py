@@ -418,8 +418,9 @@ class LineSection(BaseModel):
                     "file's folder. REQUIRED. → case.line.file (absolute Path)")
     stretch_km: list[float] | None = Field(
         None, min_length=2, max_length=2,
-        description="Stretch [s0, s1] of the line to run, chainage in km, 0 <= s0 < s1 (s1 must not "
-                    "exceed the line length; checked by the runner when the line is loaded). "
+        description="Stretch [s0, s1] of the line to run, chainage in km, 0 <= s0 < s1; it must lie on "
+                    "the line (checked against the line file before the run, and by a sweep at load: "
+                    "a stretch past the line's end is refused, not clipped). "
                     "Default: the whole line. → case.line.stretch (s0, s1) [m] or None")
     direction: Literal["forward", "reverse"] = Field(
         "forward",
