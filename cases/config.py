@@ -40,7 +40,7 @@ from typing import Annotated, Any, Literal
 from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
                       field_validator, model_validator)
 
-from railwear.errors import RailwearError
+from railwear.errors import RailwearError, quote
 
 __all__ = [
     "ConfigError",
@@ -119,14 +119,18 @@ def _resolve_file(value: str, info: ValidationInfo, suffixes: tuple[str, ...] | 
     """Absolute path of ``value`` (relative to the case file's folder); must be an existing file."""
     if not value.strip():
         raise ValueError("empty file name")
-    path = Path(value).expanduser()
-    if not path.is_absolute():
-        path = _base_dir(info) / path
-    path = Path(path.resolve())
-    if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise ValueError(f"file must end in {' or '.join(suffixes)}, got '{value}'")
-    if not path.is_file():
-        raise ValueError(f"file not found: {path}")
+    try:
+        path = Path(value).expanduser()
+        if not path.is_absolute():
+            path = _base_dir(info) / path
+        path = Path(path.resolve())
+        if suffixes is not None and path.suffix.lower() not in suffixes:
+            raise ValueError(f"file must end in {' or '.join(suffixes)}, got {quote(value)}")
+        if not path.is_file():
+            raise ValueError(f"file not found: {quote(str(path), 200)}")
+    except (OSError, RuntimeError) as exc:   # a name too long, a symlink loop, no home folder …
+        raise ValueError(f"cannot use the file name {quote(value)}: "
+                         f"{getattr(exc, 'strerror', None) or exc}") from None
     return str(path)
 
 

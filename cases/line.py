@@ -484,7 +484,11 @@ def load_line(path, *, v_stop_kmh: float = 10.0, accel: float = 0.3, decel: floa
     [m] the node spacing of the profile. Raises :class:`LineError` (one line, file:line, column).
     """
     path = Path(path)
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError as exc:                   # a name too long …
+        raise LineError(f"cannot use the file name: {exc.strerror or exc}", path) from None
+    if not found:
         raise LineError("no such file", path)
     if not (v_stop_kmh > 0 and accel > 0 and decel > 0 and ds > 0):
         raise LineError("v_stop_kmh, accel, decel and ds must be > 0", path)

@@ -122,7 +122,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railwear.cases.atomic import atomic_output
-from railwear.errors import RailwearError
+from railwear.errors import RailwearError, quote
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
            "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
@@ -426,10 +426,15 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
     name = raw.name or Path(source).stem
     if not name or source == "<string>" and raw.name is None:
         raise SweepError(source, "name", "required when the sweep is not read from a file")
-    base = Path(raw.base_case).expanduser()
-    base = (base if base.is_absolute() else base_dir / base).resolve()
-    if not base.is_file():
-        raise SweepError(source, "base_case", f"case file not found: {base}")
+    try:
+        base = Path(raw.base_case).expanduser()
+        base = (base if base.is_absolute() else base_dir / base).resolve()
+        found = base.is_file()
+    except (OSError, RuntimeError) as exc:   # a name too long, a symlink loop …
+        raise SweepError(source, "base_case", f"cannot use the file name {quote(raw.base_case)}: "
+                                              f"{getattr(exc, 'strerror', None) or exc}") from None
+    if not found:
+        raise SweepError(source, "base_case", f"case file not found: {quote(str(base), 200)}")
     params = []
     seen: dict[str, int] = {}
     for i, p in enumerate(raw.parameters):

@@ -289,7 +289,11 @@ def read_csv(path, kind: str) -> WheelProfile | RailProfile:
 def load_profile(path, kind: str) -> WheelProfile | RailProfile:
     """Read a profile file by its extension: .prw/.prr (SIMPACK) or .csv/.txt/.dat (two columns)."""
     ext = Path(path).suffix.lower()
-    if not Path(path).exists():
+    try:
+        found = Path(path).exists()
+    except OSError as exc:                   # a name too long …
+        raise ProfileError(f"cannot use the file name: {exc.strerror or exc}", str(path)) from None
+    if not found:
         raise ProfileError("file not found", str(path))
     if ext in (".prw", ".prr"):
         prof = read_simpack(path)

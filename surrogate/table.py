@@ -97,7 +97,11 @@ def read_table(path: str | Path) -> ResultsTable:
     """
     path = Path(path)
     source = str(path)
-    if path.is_file() and path.stat().st_size > MAX_TABLE_BYTES:
+    try:
+        too_big = path.is_file() and path.stat().st_size > MAX_TABLE_BYTES
+    except OSError as exc:                   # a name too long …
+        raise SurrogateError(f"{source}: cannot use the file name: {exc.strerror or exc}") from None
+    if too_big:
         raise SurrogateError(f"{source}: {path.stat().st_size} bytes, larger than the {MAX_TABLE_BYTES >> 20} MiB "
                              f"a table may have")
     try:

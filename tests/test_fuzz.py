@@ -475,7 +475,7 @@ def test_fuzzed_file_through_the_cli(fmt, seed, mutate, workdir, tmp_path):
 _SEGMENT_HEADER = "kind,length_m,radius_m,superelevation_mm,inclination,speed_kmh\n"
 
 
-def _refused(load, path, error, *words):
+def _refused(load, path, error, *words, limit: int = 400):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         t0 = time.perf_counter()
@@ -483,7 +483,7 @@ def _refused(load, path, error, *words):
             load(path)
         assert time.perf_counter() - t0 < TIME_LIMIT
     msg = str(err.value)
-    assert "\n" not in msg and len(msg) < 400 and str(path) in msg, msg
+    assert "\n" not in msg and len(msg) < limit and str(path) in msg, msg
     for w in words:
         assert w in msg, (w, msg)
 
@@ -541,3 +541,14 @@ def test_found_oversized_files_and_tables_are_refused(tmp_path):
     t.write_text("a,k,w\n" + "".join(f"{i},{i % 7},{i * 0.5}\n" for i in range(n)))
     _refused(lambda q: training_arrays(read_table(q), ["a", "k"], "w"), t, SurrogateError,
              f"{n} samples, more than the {MAX_TRAINING_SAMPLES}")
+
+
+def test_found_file_names_too_long_for_the_system(tmp_path):
+    """A key naming a file with a 400-character name raised OSError (ENAMETOOLONG) from pathlib."""
+    from railwear.cases.config import ConfigError, load_case
+    from railwear.cases.line import LineError, load_line
+
+    case = tmp_path / "c.toml"
+    case.write_text(f'[vehicle]\nload = "laden"\n[line]\nfile = "{"x" * 400}.csv"\n')
+    _refused(load_case, case, ConfigError, "line.file: cannot use the file name", "File name too long")
+    _refused(load_line, tmp_path / ("y" * 400), LineError, "File name too long", limit=1000)
