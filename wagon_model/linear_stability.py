@@ -47,6 +47,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from railwear._interrupt import deferred_interrupt
 from railwear.wagon_model.errors import SimulationError
 
 #: default share of wheelset lateral + yaw kinetic energy that makes a mode "hunting-type" [-]
@@ -256,7 +257,8 @@ class LinearisedWagon:
         ss = exu.SimulationSettings()
         ss.solution.file.write = False
         ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
-        out = exu.solver.ComputeLinearizedSystem(m.mbs, ss, returnConstraintJacobian=True)
+        with deferred_interrupt():     # Ctrl-C in a user function: KeyboardInterrupt, not an Exudyn error
+            out = exu.solver.ComputeLinearizedSystem(m.mbs, ss, returnConstraintJacobian=True)
         M, K, D = (np.array(a, float) for a in out[:3])
         C = out[3] if len(out) > 3 else []
         G = np.asarray(C, float).T if np.size(C) else np.zeros((0, self.n))
