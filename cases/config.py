@@ -40,7 +40,7 @@ from typing import Annotated, Any, Literal
 from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
                       field_validator, model_validator)
 
-from railwear.errors import RailwearError
+from railwear.errors import RailwearError, quote
 
 __all__ = [
     "ConfigError",
@@ -66,6 +66,8 @@ __all__ = [
 K_TOTAL_KN_PER_M = 1306.0
 #: upper limit of k_outer + k_inner [kN/m]
 K_SUM_MAX_KN_PER_M = 2000.0
+#: largest case file read [bytes] (a case is a few kB; a bigger file is not a case file)
+MAX_CASE_BYTES = 1 << 20
 #: wheel names: wheelset 1…4 (1 = leading in the forward direction), L/R = left/right
 WHEEL_POSITIONS = tuple(f"{i}{side}" for i in range(1, 5) for side in "LR")
 
@@ -117,14 +119,18 @@ def _resolve_file(value: str, info: ValidationInfo, suffixes: tuple[str, ...] | 
     """Absolute path of ``value`` (relative to the case file's folder); must be an existing file."""
     if not value.strip():
         raise ValueError("empty file name")
-    path = Path(value).expanduser()
-    if not path.is_absolute():
-        path = _base_dir(info) / path
-    path = Path(path.resolve())
-    if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise ValueError(f"file must end in {' or '.join(suffixes)}, got '{value}'")
-    if not path.is_file():
-        raise ValueError(f"file not found: {path}")
+    try:
+        path = Path(value).expanduser()
+        if not path.is_absolute():
+            path = _base_dir(info) / path
+        path = Path(path.resolve())
+        if suffixes is not None and path.suffix.lower() not in suffixes:
+            raise ValueError(f"file must end in {' or '.join(suffixes)}, got {quote(value)}")
+        if not path.is_file():
+            raise ValueError(f"file not found: {quote(str(path), 200)}")
+    except (OSError, RuntimeError) as exc:   # a name too long, a symlink loop, no home folder …
+        raise ValueError(f"cannot use the file name {quote(value)}: "
+                         f"{getattr(exc, 'strerror', None) or exc}") from None
     return str(path)
 
 
@@ -416,8 +422,9 @@ class LineSection(BaseModel):
                     "file's folder. REQUIRED. → case.line.file (absolute Path)")
     stretch_km: list[float] | None = Field(
         None, min_length=2, max_length=2,
-        description="Stretch [s0, s1] of the line to run, chainage in km, 0 <= s0 < s1 (s1 must not "
-                    "exceed the line length; checked by the runner when the line is loaded). "
+        description="Stretch [s0, s1] of the line to run, chainage in km, 0 <= s0 < s1; it must lie on "
+                    "the line (checked against the line file before the run, and by a sweep at load: "
+                    "a stretch past the line's end is refused, not clipped). "
                     "Default: the whole line. → case.line.stretch (s0, s1) [m] or None")
     direction: Literal["forward", "reverse"] = Field(
         "forward",
@@ -857,6 +864,10 @@ def load_case(path) -> Case:
     """Read and validate a TOML case file; raises :class:`ConfigError` (one line)."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_CASE_BYTES:
+            raise ConfigError(path, "(file)", f"{size} bytes, larger than the {MAX_CASE_BYTES >> 10} KiB a case "
+                                              f"file may have: is it a case file?")
         raw = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError(path, "(file)", "no such case file") from None

@@ -122,7 +122,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railwear.cases.atomic import atomic_output
-from railwear.errors import RailwearError
+from railwear.errors import RailwearError, quote
 
 __all__ = ["SweepError", "Sweep", "RunSpec", "RunRecord", "SweepResult", "load_sweep", "parse_sweep",
            "expand", "run_sweep", "execute_run", "SUMMARY_FIELDS", "CHECK_FIELDS", "TABLE_FIXED_COLUMNS"]
@@ -393,8 +393,14 @@ class Sweep:
 def load_sweep(path) -> Sweep:
     """Read and validate a sweep file (and its base case); one-line :class:`SweepError`
     (a broken base case raises its own :class:`~cases.config.ConfigError`)."""
+    from railwear.cases.config import MAX_CASE_BYTES
+
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_CASE_BYTES:
+            raise SweepError(path, "(file)", f"{size} bytes, larger than the {MAX_CASE_BYTES >> 10} KiB a sweep "
+                                             f"file may have: is it a sweep file?")
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise SweepError(path, "(file)", "no such sweep file") from None
@@ -420,10 +426,15 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
     name = raw.name or Path(source).stem
     if not name or source == "<string>" and raw.name is None:
         raise SweepError(source, "name", "required when the sweep is not read from a file")
-    base = Path(raw.base_case).expanduser()
-    base = (base if base.is_absolute() else base_dir / base).resolve()
-    if not base.is_file():
-        raise SweepError(source, "base_case", f"case file not found: {base}")
+    try:
+        base = Path(raw.base_case).expanduser()
+        base = (base if base.is_absolute() else base_dir / base).resolve()
+        found = base.is_file()
+    except (OSError, RuntimeError) as exc:   # a name too long, a symlink loop …
+        raise SweepError(source, "base_case", f"cannot use the file name {quote(raw.base_case)}: "
+                                              f"{getattr(exc, 'strerror', None) or exc}") from None
+    if not found:
+        raise SweepError(source, "base_case", f"case file not found: {quote(str(base), 200)}")
     params = []
     seen: dict[str, int] = {}
     for i, p in enumerate(raw.parameters):
@@ -479,12 +490,33 @@ def _check_runs(sweep: Sweep, base_case) -> None:
             raise SweepError(src, "design", f"run {j + 1} repeats run {seen[key] + 1} ({shown}): "
                                             f"remove the duplicate point or value")
         seen[key] = j
+    lines: dict = {}
     for j, row in enumerate(rows):
         overrides = {**sweep.overrides, **{p.path: v for p, v in zip(sweep.parameters, row)}}
         try:
-            base_case.with_overrides(overrides)
+            case = base_case.with_overrides(overrides)
         except ConfigError as exc:
             raise SweepError(src, _param_key(sweep, exc.key, j), f"run {j + 1}: {exc.reason}") from None
+        if case.line.stretch is not None:      # the stretch must lie on the run's line
+            reason = _stretch_reason(case, lines)
+            if reason:
+                raise SweepError(src, _param_key(sweep, "line.stretch_km", j), f"run {j + 1}: {reason}")
+
+
+def _stretch_reason(case, lines: dict) -> str | None:
+    """:func:`cases.run.stretch_problem` of the case's stretch on its line (lines loaded once per
+    file and stop speed, kept in ``lines``); a line file that does not load is left to the run."""
+    from railwear.cases.line import LineError, load_line
+    from railwear.cases.run import stretch_problem
+
+    key = (str(case.line.file), case.line.v_stop)
+    if key not in lines:
+        try:
+            lines[key] = load_line(case.line.file, v_stop_kmh=case.line.v_stop * 3.6)
+        except LineError:
+            lines[key] = None
+    line = lines[key]
+    return None if line is None else stretch_problem(line, *case.line.stretch)
 
 
 def _param_key(sweep: Sweep, case_key: str, run: int) -> str:
@@ -809,15 +841,14 @@ def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, output
 def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
     """The record of an existing complete result file of this run, or None (missing, failed,
     unreadable, or stale: the stored case differs from this run's case)."""
-    import h5py
-
+    from railwear import hdf5 as rh5
     from railwear.cases.results import read_summary
 
     path = sweep.folder_abs() / f"{spec.name}.h5"
     if not path.is_file():
         return None
-    try:
-        with h5py.File(path, "r") as f:
+    try:   # a foreign, damaged or truncated file is a ResultFileError (a ValueError): run again
+        with rh5.reading(path, kind="run") as f:
             if str(f.attrs.get("status", "")) != "complete":
                 return None
             stored = f["case_toml"][()] if "case_toml" in f else b""
@@ -914,10 +945,18 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
     LocalCluster with ``workers`` (default: one per core, at most one per pending run) single-
     threaded worker processes, scheduler on 127.0.0.1, no dashboard.
     """
+    from railwear._atomic import check_writable, clean_stale_temp
+    from railwear.errors import OutputError
+
     t0 = time.perf_counter()
     specs = expand(sweep)
     folder = sweep.folder_abs()
-    folder.mkdir(parents=True, exist_ok=True)
+    check_writable(folder, folder=True, what="sweep folder")   # before any run, not after them
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"sweep folder {folder}: {exc.strerror or exc}") from None
+    clean_stale_temp(folder)        # temporary files of runs killed in an earlier attempt
     records: dict[int, RunRecord] = {}
     todo: list[RunSpec] = []
     for spec in specs:
@@ -983,11 +1022,25 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
         client = Client(scheduler)
         mode = "scheduler"
     else:
+        import signal
+        import threading
+
+        from railwear.cases._dask_plugins import IgnoreSigint
+
         n = workers or min(default_workers(), len(todo))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                               silence_logs=logging.ERROR)
-        client = Client(cluster)
+        # the workers are spawned ignoring SIGINT (inherited; the plugin keeps it so for workers
+        # a nanny restarts): Ctrl-C is this process's to handle (stop, write the table, close)
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
+            client.register_plugin(IgnoreSigint())
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         mode = "local-cluster"
     if cluster is not None:
         n_workers = len(cluster.workers)
@@ -996,8 +1049,8 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
             n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
         except TypeError:  # older distributed: no n_workers argument
             n_workers = len(client.scheduler_info().get("workers", {}))
+    futures = {}
     try:
-        futures = {}
         for spec in todo:
             fut = client.submit(execute_run, *args(spec), numba_threads=1, checks=sweep.checks,
                                 key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
@@ -1012,6 +1065,15 @@ def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str,
             except Exception as exc:  # noqa: BLE001 - crashed after the retries, or a lost worker
                 rec = _crash_record(spec, exc, sweep.retries + 1, sweep)
             done(rec)
+    except BaseException:
+        # Ctrl-C (or an error here): the runs not yet started are cancelled (one running on a
+        # worker finishes its atomic write or is lost with its worker; a rerun resumes)
+        if futures:
+            try:
+                client.cancel(list(futures))
+            except Exception:  # noqa: BLE001 - the cluster may be going away already
+                pass
+        raise
     finally:
         if own_client:
             try:
@@ -1096,7 +1158,7 @@ def read_table_h5(path) -> dict:
     not railwear sweep tables or are newer than this railwear reads."""
     from railwear import hdf5 as rh5
 
-    with rh5.open_file(path, kind="sweep") as f:
+    with rh5.reading(path, kind="sweep") as f:
         cols = rh5.strings(f["columns"])
         out = {}
         for c in cols:

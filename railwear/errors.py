@@ -24,7 +24,7 @@ imports nothing, so the command line can use it without loading numpy.
 """
 from __future__ import annotations
 
-__all__ = ["RailwearError", "RunFailedError", "UserInputError",
+__all__ = ["RailwearError", "RunFailedError", "UserInputError", "OutputError", "quote",
            "EXIT_OK", "EXIT_VERDICT_FAIL", "EXIT_BAD_INPUT", "EXIT_RUN_FAILED", "EXIT_INTERNAL",
            "EXIT_INTERRUPTED"]
 
@@ -34,6 +34,16 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 EXIT_INTERNAL = 4
 EXIT_INTERRUPTED = 130
+
+
+def quote(text, limit: int = 60) -> str:
+    """``text`` quoted for an error message: ``repr`` (control characters escaped), cut to about
+    ``limit`` characters with its length when longer (a message quoting a file's content stays
+    one short line, however long the offending line is)."""
+    text = str(text)
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}… ({len(text)} characters)"
 
 
 class RailwearError(Exception):
@@ -58,3 +68,9 @@ class RunFailedError(RailwearError):
 
 class UserInputError(RailwearError, ValueError):
     """Bad command-line input that no more specific class covers (an option, a combination)."""
+
+
+class OutputError(RailwearError, OSError):
+    """An output file or folder cannot be written (a missing or read-only folder, a file where a
+    folder should be): bad input, exit status 2, reported before anything runs where possible.
+    Also an :class:`OSError`, so callers that caught the I/O error keep working."""
