@@ -17,6 +17,7 @@ Prints tables (not a test). Parts, each selectable by name on the command line:
   calibration reference: the paper's 91 km/h), with what else was tried.
 
 Run: .venv/bin/python benchmarks/y25_study.py curve wear [--stretch 0:2.5] [--set primary.lenoir_mu=0.3]
+     [--track rigid]   (every part on the discrete track, the case default, unless --track rigid)
 """
 from __future__ import annotations
 
@@ -58,14 +59,14 @@ def _case_text(load: str, a: float, k_outer: float, stretch, primary: dict, extr
             lines += [f"[vehicle.{table}]"] + [f"{k} = {v!r}" for k, v in extra[table].items()]
     lines += ["[wheel]", f"a = {a:g}", "[rail]", 'profile = "60E1"', f'inclination = "{inclination}"',
               "[line]", 'file = "ruebeland.csv"', f"stretch_km = [{stretch[0]:g}, {stretch[1]:g}]",
-              "[track]", f'irregularity = "{irregularity}"', "seed = 1",
+              "[track]", f'irregularity = "{irregularity}"', "seed = 1", f'model = "{extra["track_model"]}"',
               "[wear]", 'law = "usfd"', "trips = 1", "[output]", 'folder = "out/y25_study"',
               "figures = false"]
     return "\n".join(lines) + "\n"
 
 
 def _parse_sets(sets) -> tuple[dict, dict]:
-    primary, extra = {}, {"side_bearer": {}, "centre_pivot": {}}
+    primary, extra = {}, {"side_bearer": {}, "centre_pivot": {}, "track_model": "discrete"}
     for item in sets or []:
         key, val = item.split("=", 1)
         table, name = key.split(".", 1)
@@ -104,7 +105,7 @@ def wear_figures(stretch, primary, extra, combos=FULL) -> dict:
 def part_curve(args, primary, extra):
     from railwear.contact.profiles import rail_60e1, s1002
     from railwear.wagon_model.model import WagonModel
-    from railwear.wagon_model.parameters import CentrePivot, PrimarySuspension, SgnssWagon, SideBearer
+    from railwear.wagon_model.parameters import CentrePivot, DiscreteTrack, PrimarySuspension, SgnssWagon, SideBearer
     from railwear.wagon_model.suspension import outer_spring_force
     from railwear.wagon_model.suspension_element import O_FRICTION_X, O_SLIDER
     from railwear.wagon_model.track import Track, arc, clothoid, straight
@@ -120,7 +121,8 @@ def part_curve(args, primary, extra):
     for k in (298, 498, 798):
         prim = PrimarySuspension(**primary).with_k_outer(k * 1e3)
         wg = SgnssWagon("laden", primary=prim, side_bearer=SideBearer(**extra["side_bearer"]),
-                        centre_pivot=CentrePivot(**extra["centre_pivot"]))
+                        centre_pivot=CentrePivot(**extra["centre_pivot"]),
+                        track=DiscreteTrack() if extra["track_model"] == "discrete" else None)
         m = WagonModel(wg, table, track, V, s_start=15.0)
         stick, defl = [], []
         coef = prim.lenoir_mu * math.tan(prim.lenoir_angle) * prim.lenoir_outer_share
@@ -236,6 +238,8 @@ def main(argv=None):
     ap.add_argument("--set", action="append", metavar="TABLE.FIELD=VALUE",
                     help="override, e.g. primary.lenoir_mu=0.3, side_bearer.preload=9000 (SI)")
     ap.add_argument("--only", action="append", help="sensitivity: only these parameters")
+    ap.add_argument("--track", choices=("discrete", "rigid"), default="discrete",
+                    help="track model of every part (default: discrete, the case default)")
     ap.add_argument("--no-track-shift", action="store_true")
     ap.add_argument("--rail-inclination", default="line", help="stability: e.g. 1:30 (default: the line's 1:40)")
     ap.add_argument("--baseline", action="store_true", help="sensitivity: also the defaults' row")
@@ -246,6 +250,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     args.stretch = tuple(float(x) for x in args.stretch.split(":"))
     primary, extra = _parse_sets(args.set)
+    extra["track_model"] = args.track
     for p in args.parts:
         PARTS[p](args, primary, extra)
 

@@ -457,9 +457,11 @@ class TrackSection(BaseModel):
         description="Random seed of the irregularity realisation [-], int >= 0. Default 1. "
                     "→ case.track.seed")
     model: Literal["rigid", "discrete"] = Field(
-        "rigid",
-        description="Track model: 'rigid' or 'discrete' (one 3-DOF sleeper under each wheelset, "
-                    "paper §2.2). Default 'rigid'. → case.track.model")
+        "discrete",
+        description="Track model: 'discrete' (one 3-DOF sleeper on the ballast under each wheelset, "
+                    "paper §2.2) or 'rigid' (rails fixed to the ground; about 15 % faster, but worn "
+                    "profiles chatter in flange contact there and need step retries). Default "
+                    "'discrete'. → case.track.model")
     gauge_mm: float = Field(
         1435.0, ge=1400.0, le=1470.0,
         description="Nominal track gauge on straight track [mm], in [1400, 1470] (curves widen it by "

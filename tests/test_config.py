@@ -384,7 +384,7 @@ def test_defaults(folder):
     assert c.rail.inclination_rad is None                       # follows the line file
     assert c.line.stretch is None and c.line.direction == "forward"
     assert c.line.v_stop == pytest.approx(10 / 3.6)
-    assert (c.track.irregularity, c.track.seed, c.track.model) == ("low", 1, "rigid")
+    assert (c.track.irregularity, c.track.seed, c.track.model) == ("low", 1, "discrete")
     assert c.track.gauge == pytest.approx(1.435) and c.track.flange_back == pytest.approx(1.360)
     assert c.contact.mu == 0.35 and c.contact.grid == (50, 50)
     assert c.contact.creep_law == "fastrip-table" and c.contact.method == "fastrip"

@@ -35,6 +35,7 @@ profile = "S1002"
 file = "{(EXAMPLES / 's_curve_r150.csv').as_posix()}"
 [track]
 irregularity = "none"
+model = "rigid"        # the numerical case above is the rigid track's (on the sleepers 5 ms derails too)
 gauge_mm = {gauge_mm}
 [solver]
 spectral_radius = 0.9
