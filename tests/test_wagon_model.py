@@ -179,6 +179,28 @@ def test_restart_from_saved_state_continues_the_run(table, tmp_path):
     np.testing.assert_allclose(again.s[-1], whole.s[-1], atol=1e-4)
 
 
+def test_a_continued_run_writes_into_the_first_runs_buffers(table, straight_track):
+    """``run(continue_from=(result, k))`` (a retry from a checkpoint): the samples from k on are
+    the new run's, those before k are kept, all in the first run's buffers (no copy while they
+    have room), grown by a copy when they have not; a foreign result is refused."""
+    from railwear.wagon_model.errors import SimulationError
+
+    m = WagonModel(SgnssWagon("tare"), table, straight_track, 8.0)
+    first = m.run(1.0, sample_every=2, record="samples")
+    k = first.time.size // 2
+    kept = first.sample_fields[:, :k].copy()
+    again = m.run(0.3, sample_every=2, record="samples", continue_from=(first, k))
+    assert again.time.base is first.buffers["T"] and again.sample_fields.base is first.buffers["SF"]
+    assert again.time.size > k and np.all(np.diff(again.time[k:]) > 0) and again.time[k] > first.time[-1]
+    np.testing.assert_array_equal(again.sample_fields[:, :k], kept)
+    longer = m.run(2.0, sample_every=2, record="samples", continue_from=(again, again.time.size))
+    assert longer.time.base is not first.buffers["T"]             # no room left: grown
+    np.testing.assert_array_equal(longer.time[:again.time.size], again.time)
+    assert np.all(np.diff(longer.time) > 0)
+    with pytest.raises(SimulationError, match="continue_from"):
+        m.run(0.1, record="all", continue_from=(first, 1))      # its buffers hold samples, not records
+
+
 def test_saved_state_errors(table, straight_track, tmp_path):
     from railwear.wagon_model.errors import SimulationError
     from railwear.wagon_model.model import load_state

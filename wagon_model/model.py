@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, field as dataclass_field
 
 import numpy as np
 from numba import njit
@@ -83,6 +83,21 @@ def _store_sample(rec, out, wf, k):
                     out[j, k, w, p] = rec[i, side, p, j] if ok else np.nan
 
 
+@njit(cache=True)
+def _store_wheelset_motion(rec, wy, wyaw, k):
+    """``wy[k, i]``, ``wyaw[k, i]``: wheelset i's lateral displacement [m] and yaw [rad]
+    relative to the track, from its first valid contact slot (left wheel first); unchanged
+    (zero) when no slot is valid. ``rec`` (4, 2, 3, N_REC)."""
+    for i in range(rec.shape[0]):
+        found = False
+        for side in range(2):
+            for p in range(rec.shape[2]):
+                if not found and rec[i, side, p, R_VALID] > 0:
+                    wy[k, i] = rec[i, side, p, R_YREL]
+                    wyaw[k, i] = rec[i, side, p, R_YAW]
+                    found = True
+
+
 @dataclass(frozen=True)
 class WagonLayout:
     """Positions of bodies and attachment points [m]; all values not in the paper are [A]."""
@@ -96,6 +111,10 @@ class WagonLayout:
     side_bearer_half_spacing: float = 0.85   #: [P] b* (paper §5.1)
     drive_gain: float = 2.0                  #: [A] speed controller gain [1/s]
     drive_force_limit: float = 150e3         #: [A] drawbar force limit [N]
+
+
+#: the sample buffers of a run (:meth:`WagonModel._sample_buffers`), in the order ``run`` unpacks them
+_BUFFER_NAMES = ("T", "S", "V", "REC", "SF", "WF", "WY", "WYAW", "FD", "SL")
 
 
 @dataclass
@@ -123,6 +142,9 @@ class RunResult:
     #: a run with ``checkpoint_every`` that failed: (state, samples before it) of the older of
     #: the last two checkpoints (:meth:`WagonModel.state` of a converged step), else None
     checkpoint: tuple | None = None
+    #: the whole sample buffers the arrays above are the first n rows of (the capacity a
+    #: continuing run writes into: :meth:`WagonModel.run` ``continue_from``)
+    buffers: dict | None = dataclass_field(default=None, repr=False, compare=False)
 
     def angle_of_attack(self, curvature_sign: float) -> np.ndarray:
         """Angle of attack per wheelset (n, 4) [rad]: positive when the wheelset points towards
@@ -552,7 +574,8 @@ class WagonModel:
         return ss
 
     def run(self, duration: float, sample_every: int = 1, progress=None, stop_at_s: float | None = None,
-            record: str = "all", checkpoint_every: float | None = None) -> RunResult:
+            record: str = "all", checkpoint_every: float | None = None,
+            continue_from: tuple | None = None) -> RunResult:
         """Simulate ``duration`` [s] or until the car body passes ``stop_at_s`` [m]; record every
         ``sample_every``-th step: ``record="all"`` the full wheel–rail record (n, 8, 3, N_REC),
         ``"samples"`` only the 10 fields of the contact samples, NaN-masked, as
@@ -562,27 +585,22 @@ class WagonModel:
         samples up to that point are attached to the exception as ``.result``. With
         ``checkpoint_every`` [m] the state of a converged step is kept every that many metres
         (the start counts as one), and a failed run's ``result.checkpoint`` is the older of the
-        last two: where a retry can start (:func:`wagon_model.simulate.simulate_stretch`)."""
+        last two: where a retry can start (:func:`wagon_model.simulate.simulate_stretch`).
+        ``continue_from = (result, k)``: write this run's samples into ``result``'s buffers from
+        its sample k on (a restart from ``result.checkpoint``), and return all samples from the
+        first: a retried pass then holds its samples once, not once per part and once more joined."""
         exu = self.exu
         n_steps = max(1, int(round(duration / self.step)))
         dt_sample = sample_every * self.step
-        n_rec = n_steps // sample_every + 2
-        T = np.zeros(n_rec)
-        S = np.zeros(n_rec)
-        V = np.zeros(n_rec)
         if record not in ("all", "samples"):
             raise SimulationError(f"record must be 'all' or 'samples', got {record!r}", "record")
         full = record == "all"
-        # np.zeros: pages are only committed as the samples are written
-        REC = np.zeros((n_rec, 8, 3, N_REC)) if full else None
-        SF = None if full else np.zeros((N_SAMPLE_FIELDS, n_rec, 8, 3))
-        WF = None if full else np.zeros((n_rec, 8, 3))
-        WY = np.zeros((n_rec, 4))
-        WYAW = np.zeros((n_rec, 4))
-        FD = np.zeros(n_rec)
-        SL = np.zeros((n_rec, 4, 3)) if self.sleepers else None
+        k_start = 0 if continue_from is None else int(continue_from[1])
+        buf = self._sample_buffers(n_steps // sample_every + 2, full, continue_from)
+        T, S, V, REC, SF, WF, WY, WYAW, FD, SL = (buf[n] for n in _BUFFER_NAMES)
+        n_rec = T.size
         t_start = self.time
-        state = {"k": 0, "step": 0, "error": None, "t_next": t_start + dt_sample, "done": False,
+        state = {"k": k_start, "step": 0, "error": None, "t_next": t_start + dt_sample, "done": False,
                  "t_last": t_start}
         if checkpoint_every is not None:
             state["checkpoints"] = [(self.state(initial=True), 0)]
@@ -608,8 +626,13 @@ class WagonModel:
                 remove_spin(sd.GetODE2Coordinates(configuration=cur, copy=False),
                             sd.GetODE2Coordinates_t(configuration=cur, copy=False), self.ws_offsets, self.ws_qref)
             rec = self.contact.record
-            if t >= state["t_next"] - 1e-9 * self.step:   # sample by time (steps may be refined)
-                state["t_next"] += dt_sample
+            code, i, side = step_check(self.contact.f, self.contact.status, rec, self.lift_limit)
+            # sample by time (steps may be refined), and always the step that fails: a failed
+            # run's samples end at its failure
+            due = t >= state["t_next"] - 1e-9 * self.step
+            if due or code != STEP_OK:
+                if due:
+                    state["t_next"] += dt_sample
                 k = state["k"]
                 if k < n_rec:
                     T[k] = t
@@ -620,16 +643,11 @@ class WagonModel:
                         REC[k] = rec.reshape(8, 3, N_REC)
                     else:
                         _store_sample(rec, SF, WF, k)
-                    for i in range(4):
-                        valid = rec[i, :, :, R_VALID] > 0
-                        if valid.any():
-                            WY[k, i] = rec[i, :, :, R_YREL][valid][0]
-                            WYAW[k, i] = rec[i, :, :, R_YAW][valid][0]
+                    _store_wheelset_motion(rec, WY, WYAW, k)
                     FD[k] = self.s_drive[1]
                     if SL is not None:
                         SL[k] = sd.GetODE2Coordinates(configuration=cur, copy=False)[self.sleeper_index].reshape(4, 3)
                     state["k"] = k + 1
-            code, i, side = step_check(self.contact.f, self.contact.status, rec, self.lift_limit)
             if code != STEP_OK:
                 state["error"] = self._step_error(code, i, side, t)
                 return False
@@ -693,7 +711,8 @@ class WagonModel:
         k = state["k"]
         res = RunResult(T[:k], S[:k], V[:k], REC[:k] if full else None, WY[:k], WYAW[:k], FD[:k], wall,
                         mu=float(self.contact.par[0]), sleeper=None if SL is None else SL[:k],
-                        sample_fields=None if full else SF[:, :k], wheel_forces=None if full else WF[:k])
+                        sample_fields=None if full else SF[:, :k], wheel_forces=None if full else WF[:k],
+                        buffers=buf)
         err = state["error"]
         if err is None and not ok and not state["done"]:
             err = SimulationError("solver did not finish (Newton failure)", "solver")
@@ -704,6 +723,36 @@ class WagonModel:
             err.result = res
             raise err
         return res
+
+    def _sample_buffers(self, n_rec: int, full: bool, continue_from) -> dict:
+        """The sample buffers of a run of ``n_rec`` samples (zeros: pages are committed only as
+        samples are written), or those of ``continue_from = (result, k)`` with room for ``n_rec``
+        more from k (grown by a copy if they are too short: rare, when a retry at half the step
+        samples more often than the full step did)."""
+        if continue_from is None:
+            def new(shape):
+                return np.zeros(shape)
+            return {"T": new(n_rec), "S": new(n_rec), "V": new(n_rec),
+                    "REC": new((n_rec, 8, 3, N_REC)) if full else None,
+                    "SF": None if full else new((N_SAMPLE_FIELDS, n_rec, 8, 3)),
+                    "WF": None if full else new((n_rec, 8, 3)),
+                    "WY": new((n_rec, 4)), "WYAW": new((n_rec, 4)), "FD": new(n_rec),
+                    "SL": new((n_rec, 4, 3)) if self.sleepers else None}
+        res, k = continue_from
+        buf = res.buffers
+        if buf is None or (buf["REC"] is not None) != full or not 0 <= k <= res.time.size:
+            raise SimulationError("continue_from: a result of this model's run with the same record kind, "
+                                  f"and a sample index within it (got {k})", "continue_from")
+        if k + n_rec > buf["T"].size:
+            grown = self._sample_buffers(k + n_rec, full, None)
+            for name, a in buf.items():
+                if a is not None:
+                    if name == "SF":
+                        grown[name][:, :k] = a[:, :k]
+                    else:
+                        grown[name][:k] = a[:k]
+            buf = grown
+        return buf
 
     def close(self) -> None:
         """Release the model's memory: its user functions reference the model (a cycle through

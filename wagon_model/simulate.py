@@ -186,7 +186,10 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
     model = WagonModel(wagon, tables, track_sample, (sp_s, sp_v), irregularities=irregularities,
                        s_start=s_start, mu=mu, step=step, spectral_radius=spectral_radius, inclinations=incl)
     h_min = float(step) / 2 ** step_halvings
-    parts, retried = [], []
+    # every part of a retried pass writes into the first part's sample buffers (WagonModel.run
+    # continue_from), so the pass holds its samples once: `last` is the record so far and
+    # `k_next` the sample the next part starts at
+    last, k_next, retried, wall = None, 0, [], 0.0
     target = s_end
     try:
         while True:
@@ -196,10 +199,15 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
             budget = 1.2 * travel_time(sp_s, sp_v, s_now, max(target, s_now + 1.0)) + 5.0
             n_every = max(1, int(round(sample_every / (v_mean * model.step))))
             try:
-                parts.append(model.run(budget, sample_every=n_every, progress=progress, stop_at_s=target,
-                                       record=record, checkpoint_every=CHECKPOINT_EVERY))
+                last = model.run(budget, sample_every=n_every, progress=progress, stop_at_s=target,
+                                 record=record, checkpoint_every=CHECKPOINT_EVERY,
+                                 continue_from=None if last is None else (last, k_next))
+                k_next = last.time.size
+                wall += last.wall_time
             except SimulationError as exc:
                 res = exc.result
+                if res is not None:
+                    wall += res.wall_time
                 if (not _retriable(exc) or model.step / 2 < h_min * (1 - 1e-9) or res is None
                         or res.checkpoint is None or len(retried) >= MAX_RETRIES):
                     if retried:
@@ -207,11 +215,11 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
                         exc.reason = f"{exc.reason} at a step of {model.step * 1e3:g} ms ({earlier})"
                         exc.args = (f"{exc.field}: {exc.reason}" if exc.field else exc.reason,)
                     if res is not None:
-                        exc.result = _concat_runs(parts + [res])
+                        exc.result = dataclasses.replace(res, wall_time=wall)
                     raise
-                cp_state, k = res.checkpoint
+                cp_state, k_next = res.checkpoint
                 s_fail = float(res.s[-1]) if res.s.size else s_now
-                parts.append(_head(res, k))
+                last = res
                 h = model.step
                 model.restore_state(cp_state)
                 model.step = h / 2
@@ -225,7 +233,7 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
             model.step, target = float(step), s_end      # past the failure: back to the full step
     finally:
         model.close()     # else the model (and its tables) would never be freed (WagonModel.close)
-    result = _concat_runs(parts)
+    result = dataclasses.replace(last, wall_time=wall, checkpoint=None)
     return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
                       result, step=min(r[4] for r in retried) if retried else float(step), retried=tuple(retried))
 
@@ -237,36 +245,6 @@ CHECKPOINT_EVERY = 100.0
 RETRY_PAST = 50.0
 #: at most this many retries per pass
 MAX_RETRIES = 50
-
-
-def _head(run: RunResult, k: int) -> RunResult:
-    """The first ``k`` samples of ``run`` (the samples before its checkpoint)."""
-    def cut(a, axis=0):
-        return None if a is None else (a[:k] if axis == 0 else a[:, :k])
-
-    return dataclasses.replace(run, time=run.time[:k], s=run.s[:k], speed=run.speed[:k], record=cut(run.record),
-                               wheelset_y=run.wheelset_y[:k], wheelset_yaw=run.wheelset_yaw[:k],
-                               drive_force=run.drive_force[:k], sleeper=cut(run.sleeper),
-                               sample_fields=cut(run.sample_fields, 1), wheel_forces=cut(run.wheel_forces),
-                               checkpoint=None)
-
-
-def _concat_runs(parts: list) -> RunResult:
-    """One :class:`RunResult` of consecutive runs (their samples in order, wall times summed, the
-    last one's status)."""
-    if len(parts) == 1:
-        return parts[0]
-
-    def cat(name, axis=0):
-        arrays = [getattr(p, name) for p in parts]
-        return None if arrays[0] is None else np.concatenate(arrays, axis=axis)
-
-    last = parts[-1]
-    return dataclasses.replace(last, time=cat("time"), s=cat("s"), speed=cat("speed"), record=cat("record"),
-                               wheelset_y=cat("wheelset_y"), wheelset_yaw=cat("wheelset_yaw"),
-                               drive_force=cat("drive_force"), sleeper=cat("sleeper"),
-                               sample_fields=cat("sample_fields", 1), wheel_forces=cat("wheel_forces"),
-                               wall_time=float(sum(p.wall_time for p in parts)))
 
 
 def _retriable(exc: SimulationError) -> bool:
