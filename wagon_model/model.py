@@ -564,7 +564,10 @@ class WagonModel:
         ss.timeIntegration.generalizedAlpha.spectralRadius = self.spectral_radius
         ss.timeIntegration.newton.useModifiedNewton = True
         ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = False  # Jacobian refreshed when Newton slows
-        # 1e-5: Q within 0.13 % of a 1e-7 run; 1e-4 is 12 % faster but diverged at 10 km/h on the twist track
+        # 1e-5: Q within 0.13 % of a 1e-7 run. 1e-4 is 15-20 % faster (bench_wagon) and the demo's
+        # wear moves by 0.02 %, but on Rübeland km 2-7 (2 wear iterations) the total wear moved by
+        # +6.1 % and wheels 2L/2R by +28/+41 %, with two retried derailments that 1e-5 does not
+        # have; the tare twist check's min Q moves from 14.36 to 14.75 kN
         ss.timeIntegration.newton.relativeTolerance = 1e-5
         ss.timeIntegration.newton.absoluteTolerance = 1e-3
         ss.timeIntegration.newton.numericalDifferentiation.jacobianConnectorDerivative = False
