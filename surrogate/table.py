@@ -90,8 +90,11 @@ def _parse_cell(cell: str, *, source: str, column: str, line: int) -> float:
             f"{source}: column {quote(column, 40)}, row {line}: not a number: {quote(text)}") from None
 
 
-def read_table(path: str | Path) -> ResultsTable:
-    """Read a CSV results table; raise :class:`SurrogateError` for malformed files.
+def read_csv_rows(path: str | Path) -> tuple[list[str], list[list[str]], list[int]]:
+    """The header, the rows (cells as text) and each row's 1-based line number of a CSV table
+    (``#`` and blank lines skipped); :class:`SurrogateError` (one line naming the file and line)
+    for a file that is too large, not UTF-8, binary, a folder, without a header, with an empty or
+    repeated column name or a row whose cell count differs from the header's.
 
     Raises ``FileNotFoundError`` for a missing file (the CLI prints it in one line too).
     """
@@ -128,16 +131,25 @@ def read_table(path: str | Path) -> ResultsTable:
         if h in seen:
             raise SurrogateError(f"{source}: line {body[0][0]}: column {quote(h, 40)} appears twice")
         seen.add(h)
-    data, lines = [], []
     for (line_no, _), row in zip(body[1:], rows[1:]):
         if len(row) != len(header):
             raise SurrogateError(
                 f"{source}: row {line_no}: {len(row)} cells, header has {len(header)}")
-        data.append([_parse_cell(c, source=source, column=h, line=line_no)
-                     for c, h in zip(row, header)])
-        lines.append(line_no)
+    return header, rows[1:], [n for n, _ in body[1:]]
+
+
+def read_table(path: str | Path) -> ResultsTable:
+    """Read a CSV results table; raise :class:`SurrogateError` for malformed files.
+
+    Raises ``FileNotFoundError`` for a missing file (the CLI prints it in one line too).
+    """
+    path = Path(path)
+    source = str(path)
+    header, rows, line_nos = read_csv_rows(path)
+    data = [[_parse_cell(c, source=source, column=h, line=line_no) for c, h in zip(row, header)]
+            for line_no, row in zip(line_nos, rows)]
     arr = np.array(data, dtype=float).reshape(len(data), len(header))
-    return ResultsTable(path, tuple(header), arr, np.array(lines, dtype=int))
+    return ResultsTable(path, tuple(header), arr, np.array(line_nos, dtype=int))
 
 
 def resolve_column(name: str, columns: tuple[str, ...] | list[str], *, source: str = "<table>",

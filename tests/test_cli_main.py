@@ -51,7 +51,7 @@ def test_help_lists_exit_codes_and_no_internal_references(capsys):
     for code, word in ((0, "ok"), (1, "verdict fail"), (2, "bad input"), (3, "run failed"), (4, "internal error")):
         assert f"  {code}    {word}" in text
     helps = [text]
-    for cmd in ("run", "show", "plot", "geometry", "surrogate", "sweep", "check", "examples"):
+    for cmd in ("run", "show", "plot", "geometry", "surrogate", "sweep", "report", "check", "examples"):
         with pytest.raises(SystemExit):
             main([cmd, "--help"])
         out = capsys.readouterr().out
