@@ -528,9 +528,14 @@ class WagonModel:
                 stiffness[o:o + 3, o:o + 3] = np.diag([dt.k_lateral, dt.k_vertical, dt.roll_stiffness])
                 damping[o:o + 3, o:o + 3] = np.diag([dt.damping, dt.damping, dt.roll_damping])
                 gravity[o + 1] = -dt.sleeper_mass * self.wagon.gravity
+        # the ballast's stiffness and damping (the sleepers'): none on a rigid track, where they
+        # are zero, so Exudyn skips two dense products per residual (bench_wagon: 0.89× the wall
+        # time, the same numbers). Dense on a discrete track: Exudyn wants the Jacobian user
+        # function's format (dense) there.
+        kd = dict(stiffnessMatrix=stiffness, dampingMatrix=damping) if discrete else {}
         self.force_object = mbs.AddObject(ei.ObjectGenericODE2(
-            nodeNumbers=self.susp_nodes, massMatrix=mass, stiffnessMatrix=stiffness, dampingMatrix=damping,
-            forceVector=gravity, forceUserFunction=susp_uf, **kwargs))
+            nodeNumbers=self.susp_nodes, massMatrix=mass, forceVector=gravity, forceUserFunction=susp_uf,
+            **kd, **kwargs))
 
     @staticmethod
     def _static_approach(table: ContactTable, k: int, load: float, E: float, nu: float) -> float:
