@@ -476,12 +476,28 @@ class WagonModel:
         ts = slice(N_COORD, n6)          # the sleepers' (discrete track): 50 … 61
         discrete = self.discrete_track is not None
         idx_c = np.r_[6 * 3:6 * N_RIGID, N_COORD:n6]
+        mass = np.zeros((n6, n6))
+        for j in range(8):
+            mass[6 * N_RIGID + j, 6 * N_RIGID + j] = self.wagon.axlebox.Iyy
+        # gravity on the 7 bodies as the element's constant force vector (cheaper than 7 loads)
+        gravity = np.zeros(n6)
+        gravity[2:6 * N_RIGID:6] = -np.asarray(weights)
+        ballast = np.zeros((n6 - N_COORD, 2))       # (stiffness, damping) per sleeper coordinate
+        if discrete:   # sleepers on the ballast: linear springs and dampers to the ground
+            dt = self.discrete_track
+            for i in range(4):     # (lateral, vertical, roll) of sleeper i
+                o = N_COORD + 3 * i
+                mass[o:o + 3, o:o + 3] = np.diag([dt.sleeper_mass, dt.sleeper_mass, dt.roll_inertia])
+                ballast[3 * i:3 * i + 3, 0] = (dt.k_lateral, dt.k_vertical, dt.roll_stiffness)
+                ballast[3 * i:3 * i + 3, 1] = (dt.damping, dt.damping, dt.roll_damping)
+                gravity[o + 1] = -dt.sleeper_mass * self.wagon.gravity
+        sleeper_diag = np.arange(N_COORD, n6)
         lists = connection_nodes(self.conn)
         node_ptr = np.cumsum([0] + [len(l) for l in lists]).astype(np.int64)
         node_conn = np.array([k for l in lists for k in l], dtype=np.int64)
         self.susp_data = SuspensionData(self.q_ref_susp, self.conn, self.p_prim, self.p_sb, self.p_cp,
                                         float(self.wagon.secondary_damping), self.pivot_load, self.drive,
-                                        self.speed_s, self.speed_v, node_ptr, node_conn)
+                                        self.speed_s, self.speed_v, node_ptr, node_conn, ballast)
         self.susp_buffers = SuspensionBuffers(self.s_drive, self.slider, self.susp_f, self.susp_out)
         bundles = (self.susp_data, self.susp_buffers, el.data, el.buffers)
         entry = []
@@ -507,35 +523,19 @@ class WagonModel:
                                 f_ode2, f_ode2_t, self.susp_J)
             if discrete:
                 self.susp_J[np.ix_(idx_c, idx_c)] += el.jacobian_into(q[ws], q_t[ws], f_ode2, f_ode2_t, q[ts], q_t[ts])
+                self.susp_J[sleeper_diag, sleeper_diag] += f_ode2 * ballast[:, 0] + f_ode2_t * ballast[:, 1]
             else:
                 self.susp_J[ws, ws] += el.jacobian_into(q[ws], q_t[ws], f_ode2, f_ode2_t)
             return self.susp_J
 
         self._susp_uf, self._susp_ufj = susp_uf, susp_ufj
         kwargs = dict(jacobianUserFunction=susp_ufj) if jacobian else {}
-        mass = np.zeros((n6, n6))
-        for j in range(8):
-            mass[6 * N_RIGID + j, 6 * N_RIGID + j] = self.wagon.axlebox.Iyy
-        # gravity on the 7 bodies as the element's constant force vector (cheaper than 7 loads)
-        gravity = np.zeros(n6)
-        gravity[2:6 * N_RIGID:6] = -np.asarray(weights)
-        stiffness, damping = np.zeros((n6, n6)), np.zeros((n6, n6))
-        if discrete:   # sleepers on the ballast: linear springs and dampers to the ground
-            dt = self.discrete_track
-            for i in range(4):     # (lateral, vertical, roll) of sleeper i
-                o = N_COORD + 3 * i
-                mass[o:o + 3, o:o + 3] = np.diag([dt.sleeper_mass, dt.sleeper_mass, dt.roll_inertia])
-                stiffness[o:o + 3, o:o + 3] = np.diag([dt.k_lateral, dt.k_vertical, dt.roll_stiffness])
-                damping[o:o + 3, o:o + 3] = np.diag([dt.damping, dt.damping, dt.roll_damping])
-                gravity[o + 1] = -dt.sleeper_mass * self.wagon.gravity
-        # the ballast's stiffness and damping (the sleepers'): none on a rigid track, where they
-        # are zero, so Exudyn skips two dense products per residual (bench_wagon: 0.89× the wall
-        # time, the same numbers). Dense on a discrete track: Exudyn wants the Jacobian user
-        # function's format (dense) there.
-        kd = dict(stiffnessMatrix=stiffness, dampingMatrix=damping) if discrete else {}
+        # no stiffness or damping matrices: the sleepers' ballast springs and dampers are in the
+        # compiled call (SuspensionData.ballast) and its Jacobian, so Exudyn skips two dense
+        # products per residual (bench_wagon: 0.89× the wall time on rigid track, same numbers)
         self.force_object = mbs.AddObject(ei.ObjectGenericODE2(
             nodeNumbers=self.susp_nodes, massMatrix=mass, forceVector=gravity, forceUserFunction=susp_uf,
-            **kd, **kwargs))
+            **kwargs))
 
     @staticmethod
     def _static_approach(table: ContactTable, k: int, load: float, E: float, nu: float) -> float:

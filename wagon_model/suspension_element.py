@@ -288,6 +288,10 @@ class SuspensionData(NamedTuple):
     speed_v: np.ndarray     #: ... and speeds [m/s]
     node_ptr: np.ndarray    #: CSR: per element node (rigid 0…6, pitch 7…14) ...
     node_conn: np.ndarray   #: ... the connections that involve it (:func:`connection_nodes`)
+    #: (n_sleeper_coords, 2) the sleepers' ballast stiffness [N/m, N m/rad] and damping [N s/m,
+    #: N m s/rad] per coordinate of a discrete track (lateral, vertical, roll of each); (0, 2) on
+    #: a rigid track
+    ballast: np.ndarray
 
 
 class SuspensionBuffers(NamedTuple):
@@ -306,7 +310,7 @@ def suspension_forces(q, qt, sus, trk, s0, ds, buf_io):
     packed track (for the drive), ``buf_io`` a :class:`SuspensionBuffers` (the returned sliders
     in ``out`` are committed by the model after a converged step, as is ``s_state[2]``, the
     drive's projection start)."""
-    qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, drive, speed_s, speed_v, _, _ = sus
+    qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, drive, speed_s, speed_v, _, _, _ = sus
     s_state, slider, f, out = buf_io
     P, RR, V, W, TH, THD = _alloc(qref)
     _states(q, qt, qref, P, RR, V, W, TH, THD)
@@ -340,7 +344,7 @@ def suspension_jacobian(q, qt, sus, trk, s0, ds, s_state, slider, f_ode2, f_ode2
     local rotation increments (exudyn-notes.md pitfall 3); the friction sliders stay at their
     committed values, so a sticking element contributes its stick stiffness. Arguments as
     :func:`suspension_forces`; ``s_state``, ``slider`` the committed state (read only)."""
-    qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, drive, speed_s, speed_v, node_ptr, node_conn = sus
+    qref, conn, p_prim, p_sb, p_cp, c_sec, pivot_load, drive, speed_s, speed_v, node_ptr, node_conn, _ = sus
     P, RR, V, W, TH, THD = _alloc(qref)
     _states(q, qt, qref, P, RR, V, W, TH, THD)
     for a in range(J.shape[0]):
@@ -461,14 +465,15 @@ def element_forces(q, qt, sus, sus_io, contact, contact_io):
     :class:`~wagon_model.wheel_rail.ContactData`, ``contact_io`` its
     :class:`~wagon_model.wheel_rail.ContactBuffers`) on the wheelset coordinates 18…41; on a
     discrete track (``q.size > N_COORD``) the sleeper coordinates follow from N_COORD on and get
-    the rails' reactions."""
+    the rails' reactions and their ballast springs and dampers, ``−k·q − d·q̇`` (``sus.ballast``)."""
     suspension_forces(q, qt, sus, contact.trk, contact.s0, contact.ds, sus_io)
     f, f_ws, ft = sus_io.f, contact_io.f, contact_io.ft
     a, b = 6 * 3, 6 * N_RIGID
     if q.size > N_COORD:
         all_wheelsets(q[a:b], qt[a:b], contact, contact_io, q[N_COORD:], qt[N_COORD:])
+        ballast = sus.ballast
         for j in range(ft.size):
-            f[N_COORD + j] += ft[j]
+            f[N_COORD + j] += ft[j] - ballast[j, 0] * q[N_COORD + j] - ballast[j, 1] * qt[N_COORD + j]
     else:
         rigid_track = np.zeros(ft.size)
         all_wheelsets(q[a:b], qt[a:b], contact, contact_io, rigid_track, rigid_track)
