@@ -23,7 +23,7 @@ springs and dampers and gravity are its constant matrices and force vector. Opti
 track (``wagon.track``), rail inclinations varying along the track (``inclinations``), restart
 (:meth:`WagonModel.state`, :meth:`WagonModel.restore_state`). Solver: implicit generalized-α,
 h = 5 ms (exudyn-notes.md). Speed (benchmarks/bench_wagon.py, laden, 50 km/h, 2 km curvy track):
-0.040 wall-s per simulated s; the innermost compiled functions are ``@kernel``s
+≈ 0.048 wall-s per simulated s (rigid track; 2026-12-18); the innermost compiled functions are ``@kernel``s
 (:mod:`contact._kernel`), without numba's reference counting, which made them 3.4× slower.
 
 Geometry values that the paper does not give are named assumptions of :class:`WagonLayout`.
