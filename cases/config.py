@@ -459,8 +459,8 @@ class TrackSection(BaseModel):
     model: Literal["rigid", "discrete"] = Field(
         "discrete",
         description="Track model: 'discrete' (one 3-DOF sleeper on the ballast under each wheelset, "
-                    "paper §2.2) or 'rigid' (rails fixed to the ground; about 15 % faster, but worn "
-                    "profiles chatter in flange contact there and need step retries). Default "
+                    "paper §2.2) or 'rigid' (rails fixed to the ground, as fast; worn profiles "
+                    "chatter in flange contact there and need step retries). Default "
                     "'discrete'. → case.track.model")
     gauge_mm: float = Field(
         1435.0, ge=1400.0, le=1470.0,
