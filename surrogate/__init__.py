@@ -1,9 +1,11 @@
 """railwear: surrogate package — sampling designs, Kriging (SMT KRG) fit/predict/MSE, validation,
-optimisation and adaptive infill on a table of inputs and one output (knows nothing of railways).
+optimisation, infill and adaptive infill rounds (:mod:`surrogate.adaptive`) on a table of inputs
+and one output (knows nothing of railways).
 
 Equations follow the paper's Kriging model (Eqs. 7–14) with the corrections of the domain brief
 §11.1; see :mod:`surrogate.kriging`.
 """
+from .adaptive import ADAPTIVE_OPTIONS, AdaptiveResult, AdaptiveRound, adaptive_minimum
 from .design import (DESIGNS, bounds_from_data, centered_l2_discrepancy, check_bounds,
                      explicit_points, from_unit, full_grid, latin_hypercube, make_design,
                      to_unit, uniform_design)
@@ -24,5 +26,6 @@ __all__ = [
     "ConstrainedOptimum", "Optimum", "conditional_argmin", "constrained_minimum", "grid_minimum", "minimise", "multistart_minimum",
     "pso_minimum", "surrogate_minimum",
     "expected_improvement", "propose_infill",
+    "ADAPTIVE_OPTIONS", "AdaptiveResult", "AdaptiveRound", "adaptive_minimum",
     "ResultsTable", "point_arrays", "read_table", "resolve_column", "training_arrays",
 ]

@@ -12,8 +12,9 @@ Batch selection (greedy, "kriging believer"): after a point is chosen it is trea
 at its predicted value, so the posterior covariance is updated exactly at fixed θ,
 ``C ← C − c_j c_jᵀ / C_jj`` (the predicted mean does not change under the believer); ``y_min``
 becomes ``min(y_min, ŷ_j)``. Candidates are a seeded Latin-hypercube-like random set plus a grid in
-the unit box; points closer than ``min_distance`` (Euclidean, unit box) to an existing sample or to
-a point already chosen are excluded. The default ``min_distance`` is ``0.5·n^(−1/d)`` (half the
+the unit box; points closer than ``min_distance`` (Euclidean, unit box) to an existing sample, to
+an ``exclude`` point (e.g. a failed run, not among the samples) or to a point already chosen are
+excluded. The default ``min_distance`` is ``0.5·n^(−1/d)`` (half the
 typical sample spacing).
 """
 from __future__ import annotations
@@ -48,11 +49,11 @@ def _min_dist(u: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 def propose_infill(surrogate, k: int, criterion: str = "mse", bounds=None,
                    min_distance: float | None = None, n_candidates: int = 2000,
-                   seed: int | None = 0) -> np.ndarray:
+                   seed: int | None = 0, exclude=None) -> np.ndarray:
     """The next ``k`` points (k, d) [input units] maximising ``criterion`` inside ``bounds``
-    (default: the surrogate's bounds), at least ``min_distance`` (unit box) from the samples and
-    from each other. Fewer than ``k`` points are returned only if the exclusion leaves no
-    candidate. Reproducible for a given ``seed``."""
+    (default: the surrogate's bounds), at least ``min_distance`` (unit box) from the samples, from
+    the ``exclude`` points (m, d) [input units] and from each other. Fewer than ``k`` points are
+    returned only if the exclusion leaves no candidate. Reproducible for a given ``seed``."""
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise SurrogateError(f"infill count must be an integer >= 0, got {k!r}")
     if criterion not in CRITERIA:
@@ -70,10 +71,18 @@ def propose_infill(surrogate, k: int, criterion: str = "mse", bounds=None,
     dmin = 0.5 * n ** (-1.0 / d) if min_distance is None else float(min_distance)
     if not np.isfinite(dmin) or dmin < 0:
         raise SurrogateError(f"min_distance must be >= 0, got {min_distance!r}")
+    if exclude is None:
+        exclude = np.empty((0, d))
+    try:
+        exclude = np.asarray(exclude, dtype=float).reshape(-1, d) if np.size(exclude) else np.empty((0, d))
+    except (TypeError, ValueError):
+        raise SurrogateError(f"infill exclude points must be numbers of shape (m, {d})") from None
+    if not np.all(np.isfinite(exclude)):
+        raise SurrogateError("infill exclude points must be finite")
     rng = np.random.default_rng(None if seed is None else int(seed))
     levels = max(2, int(round(n_candidates ** (1.0 / d) / 2)))
     cand = np.vstack([rng.random((n_candidates, d)), full_grid([[0.0, 1.0]] * d, levels)])
-    samples_u = to_unit(surrogate.X, b)
+    samples_u = np.vstack([to_unit(surrogate.X, b), to_unit(exclude, b) if len(exclude) else np.empty((0, d))])
     cand = cand[_min_dist(cand, samples_u) >= dmin]
     if cand.shape[0] == 0:
         return np.empty((0, d))

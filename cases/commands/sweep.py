@@ -12,6 +12,10 @@ scheduler instead (e.g. a dask-jobqueue SLURMCluster; see :mod:`railwear.cases.s
 whose result file is complete and matches the run; ``--no-resume`` reruns everything.
 ``--dry-run`` prints the runs and exits. Exit status 0 when every run is complete, 3 when some
 failed (the table records their reasons), 2 for a bad sweep file.
+
+An adaptive design (``[design] kind = "adaptive"``) runs its Kriging rounds with the same options
+(:mod:`railwear.cases.sweep.adaptive`); ``--dry-run`` prints its initial runs, and the report
+ends with the rounds' stop reason and optimum (also in ``FOLDER/<sweep>_adaptive.json``).
 """
 from __future__ import annotations
 
@@ -67,9 +71,18 @@ def run(args) -> int:
     specs = expand(sweep)
     cols = sweep.columns
     say = report(args)
+    adaptive = sweep.design.kind == "adaptive"
     if args.dry_run:
-        say(f"sweep {sweep.name}: {len(specs)} runs of {sweep.base_case} ({sweep.design.kind}), "
-            f"folder {sweep.folder_abs()}")
+        if adaptive:
+            from railwear.cases.sweep.designs import adaptive_settings
+
+            st = adaptive_settings(sweep)
+            say(f"sweep {sweep.name}: adaptive design of {sweep.base_case}: {len(specs)} initial runs, then "
+                f"{st['criterion']} infill ({st['batch']} per round) up to {st['max_runs']} runs in all, "
+                f"minimising {st['output']}; folder {sweep.folder_abs()}")
+        else:
+            say(f"sweep {sweep.name}: {len(specs)} runs of {sweep.base_case} ({sweep.design.kind}), "
+                f"folder {sweep.folder_abs()}")
         say("  " + "  ".join(["run_id", *cols]))
         for s in specs:
             say("  " + "  ".join([s.run_id, *(f"{s.values[c]:g}" if isinstance(s.values[c], float)
@@ -88,14 +101,24 @@ def run(args) -> int:
     for r in res.records:
         if r.status != "complete":
             say(f"  failed {r.spec.name} ({', '.join(f'{c}={r.spec.values[c]}' for c in cols)}): {r.reason}")
+    ad = res.adaptive
+    if ad is not None:
+        opt = ad["optimum"]
+        where = ("no optimum" if opt is None else
+                 ", ".join(f"{c} = {v:.6g}" for c, v in opt.items()) + f": {ad['output']} = {ad['optimum_value']:.6g}")
+        say(f"adaptive: stopped after {ad['n_rounds']} rounds, {ad['n_runs']} runs ({ad['stop_message']}); "
+            f"optimum {where}")
     csv_path, h5_path, sur_path = res.tables
     for what, path in (("table", csv_path), ("table", h5_path), ("surrogate input", sur_path)):
         wrote(what, path)
+    if ad is not None:
+        wrote("adaptive rounds", sweep.adaptive_path())
     write_json(args, {"sweep": sweep.name, "mode": res.mode, "n_workers": res.n_workers,
                       "wall_time_s": res.wall_time_s, "n_failed": res.n_failed, "n_skipped": res.n_skipped,
                       "runs": [{"run_id": r.spec.run_id, "values": dict(r.spec.values), "status": r.status,
                                 "reason": r.reason, "result_file": str(r.result_file), "skipped": r.skipped}
                                for r in res.records],
-                      "tables": {"csv": str(csv_path), "hdf5": str(h5_path), "surrogate": str(sur_path)}},
+                      "tables": {"csv": str(csv_path), "hdf5": str(h5_path), "surrogate": str(sur_path)},
+                      **({"adaptive": ad, "adaptive_json": str(sweep.adaptive_path())} if ad is not None else {})},
                "runs", default=str, done=f"the sweep finished; its table is {csv_path}")
     return 0 if res.n_failed == 0 else EXIT_RUN_FAILED

@@ -13,7 +13,9 @@ Execution (:func:`run_sweep`):
   ``benchmarks/bench_sweep.py``).
 
 Each run is single-core in both paths (one worker thread, Numba limited to one thread in the run):
-a sweep gets its parallelism from the runs, not from inside one run.
+a sweep gets its parallelism from the runs, not from inside one run. :func:`run_specs` runs (or
+resumes) one batch of runs on a :class:`Runner`, which keeps its client and cluster from one batch
+to the next: a sweep is one batch, an adaptive design (:mod:`cases.sweep.adaptive`) one per round.
 
 Cluster use (SLURM via dask-jobqueue; the sweep only needs a scheduler address)::
 
@@ -66,8 +68,8 @@ from railwear.cases.sweep.designs import expand
 from railwear.cases.sweep.schema import CHECK_FIELDS, ChecksSection, RunSpec, Sweep
 from railwear.cases.sweep.tables import write_tables
 
-__all__ = ["RunRecord", "SweepResult", "run_sweep", "execute_run", "build_run_case", "checks_path",
-           "run_checks_of", "default_workers"]
+__all__ = ["RunRecord", "SweepResult", "run_sweep", "run_specs", "Runner", "prepare_folder", "progress_bar",
+           "execute_run", "build_run_case", "checks_path", "run_checks_of", "default_workers"]
 
 
 # =============================================================================================
@@ -243,9 +245,10 @@ class SweepResult:
     sweep: Sweep
     records: list[RunRecord]
     wall_time_s: float
-    mode: str                       #: "serial" | "local-cluster" | "scheduler"
+    mode: str                       #: "serial" | "local-cluster" | "scheduler" | "client"
     n_workers: int
     tables: tuple[Path, Path, Path]
+    adaptive: dict | None = None    #: an adaptive design: the content of ``<sweep>_adaptive.json``
 
     @property
     def n_skipped(self) -> int:
@@ -281,44 +284,177 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None = None,
-              resume: bool = True, serial: bool = False, progress: bool = True,
-              client=None, on_record: Callable[[RunRecord], None] | None = None) -> SweepResult:
-    """Run (or resume) the sweep and write its tables; returns the records in design order.
-
-    ``serial``: plain loop in this process. Otherwise Dask: ``client`` (an existing
-    :class:`distributed.Client`), else ``scheduler`` (address of a running scheduler), else a
-    LocalCluster with ``workers`` (default: one per core, at most one per pending run) single-
-    threaded worker processes, scheduler on 127.0.0.1, no dashboard.
-    """
+def prepare_folder(sweep: Sweep) -> Path:
+    """The sweep folder, checked writable (before any run, not after them), created, and cleared of
+    the temporary files of runs killed in an earlier attempt."""
     from railwear._atomic import check_writable, clean_stale_temp
     from railwear.errors import OutputError
 
-    t0 = time.perf_counter()
-    specs = expand(sweep)
     folder = sweep.folder_abs()
-    check_writable(folder, folder=True, what="sweep folder")   # before any run, not after them
+    check_writable(folder, folder=True, what="sweep folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"sweep folder {folder}: {exc.strerror or exc}") from None
-    clean_stale_temp(folder)        # temporary files of runs killed in an earlier attempt
-    records: dict[int, RunRecord] = {}
+    clean_stale_temp(folder)
+    return folder
+
+
+def progress_bar(sweep: Sweep, total: int, enabled: bool):
+    """The sweep's tqdm bar (None when ``enabled`` is false)."""
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc=sweep.name, dynamic_ncols=True, smoothing=0.1)
+
+
+class Runner:
+    """Runs batches of a sweep's runs: a plain loop in this process (``serial``), or Dask — an
+    existing ``client``, else a Client of ``scheduler``, else a LocalCluster of ``workers`` (default:
+    one per core, at most one per pending run of the first batch) single-threaded worker processes.
+    The client (and a cluster) is made at the first batch with runs and kept for the later ones;
+    :meth:`close` ends what this runner started. ``mode`` / ``n_workers`` say what ran."""
+
+    def __init__(self, sweep: Sweep, folder: Path, *, serial: bool = False, scheduler: str | None = None,
+                 workers: int | None = None, client=None):
+        self.sweep, self.folder, self.serial = sweep, folder, serial
+        self.scheduler, self.workers = scheduler, workers
+        self.client, self.cluster, self.own_client = client, None, client is None
+        self.mode, self.n_workers = "serial", 1
+        self._started = False
+
+    def _args(self, spec: RunSpec) -> tuple:
+        sw = self.sweep
+        return str(sw.base_case), spec.overrides, spec.name, str(self.folder), tuple(sw.outputs)
+
+    def run(self, todo: list[RunSpec], done: Callable[[RunRecord], None]) -> None:
+        """Run ``todo``; ``done(record)`` as each one ends (a crash after the retries is a failed
+        record). Ctrl-C (or an error here) cancels the runs not yet started and propagates."""
+        if not todo:
+            return
+        if self.serial:
+            self._run_serial(todo, done)
+        else:
+            if not self._started:
+                self._start(len(todo))
+            self._run_dask(todo, done)
+
+    def _run_serial(self, todo, done) -> None:
+        sw = self.sweep
+        for spec in todo:
+            for attempt in range(1, sw.retries + 2):
+                try:
+                    rec = _record(spec, execute_run(*self._args(spec), numba_threads=1, checks=sw.checks))
+                    break
+                except (KeyboardInterrupt, SystemExit):
+                    raise
+                except Exception as exc:  # noqa: BLE001 - crash: retry, then record
+                    if attempt > sw.retries:
+                        rec = _crash_record(spec, exc, attempt, sw)
+            done(rec)
+
+    def _start(self, n_pending: int) -> None:
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        self._started = True
+        if self.client is not None:
+            self.mode = "client"
+        elif self.scheduler:
+            self.client = Client(self.scheduler)
+            self.mode = "scheduler"
+        else:
+            import signal
+            import threading
+
+            from railwear.cases._dask_plugins import IgnoreSigint
+
+            n = self.workers or min(default_workers(), n_pending)
+            # the workers are spawned ignoring SIGINT (inherited; the plugin keeps it so for workers
+            # a nanny restarts): Ctrl-C is this process's to handle (stop, write the table, close)
+            main = threading.current_thread() is threading.main_thread()
+            old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            try:
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                            dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+                self.client.register_plugin(IgnoreSigint())
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, old)
+            self.mode = "local-cluster"
+        if self.cluster is not None:
+            self.n_workers = len(self.cluster.workers)
+        else:
+            try:
+                self.n_workers = len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
+            except TypeError:  # older distributed: no n_workers argument
+                self.n_workers = len(self.client.scheduler_info().get("workers", {}))
+
+    def _run_dask(self, todo, done) -> None:
+        from distributed import as_completed
+
+        sw, client = self.sweep, self.client
+        futures = {}
+        try:
+            for spec in todo:
+                fut = client.submit(execute_run, *self._args(spec), numba_threads=1, checks=sw.checks,
+                                    key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
+                                    retries=sw.retries)
+                futures[fut] = spec
+            for fut in as_completed(futures):
+                spec = futures[fut]
+                try:
+                    rec = _record(spec, fut.result())
+                except (KeyboardInterrupt, SystemExit):
+                    raise
+                except Exception as exc:  # noqa: BLE001 - crashed after the retries, or a lost worker
+                    rec = _crash_record(spec, exc, sw.retries + 1, sw)
+                done(rec)
+        except BaseException:
+            # Ctrl-C (or an error here): the runs not yet started are cancelled (one running on a
+            # worker finishes its atomic write or is lost with its worker; a rerun resumes)
+            if futures:
+                try:
+                    client.cancel(list(futures))
+                except Exception:  # noqa: BLE001 - the cluster may be going away already
+                    pass
+            raise
+
+    def close(self) -> None:
+        """Close the client and cluster this runner started (not a client it was given)."""
+        if self.own_client and self.client is not None:
+            try:
+                self.client.close()
+            finally:
+                if self.cluster is not None:
+                    self.cluster.close()
+            self.client = self.cluster = None
+
+
+def run_specs(sweep: Sweep, specs: list[RunSpec], runner: Runner, records: dict[int, RunRecord], *,
+              resume: bool = True, bar=None, on_record: Callable[[RunRecord], None] | None = None
+              ) -> list[RunRecord]:
+    """Run (or resume) the runs ``specs`` of ``sweep`` on ``runner``: a run whose result file is
+    complete and matches it is taken from that file (``skipped``), the others run. Every record
+    goes into ``records`` (by run index) as it arrives, so that an interrupted batch keeps the
+    runs done; ``on_record`` is called for each run that ran. Returns the records in ``specs``
+    order."""
     todo: list[RunSpec] = []
+    n_resumed = 0
     for spec in specs:
-        done = _complete_result(spec, sweep) if resume else None
-        if done is not None:
-            records[spec.index] = _record(spec, done, skipped=True)
+        found = _complete_result(spec, sweep) if resume else None
+        if found is not None:
+            records[spec.index] = _record(spec, found, skipped=True)
+            n_resumed += 1
         else:
             todo.append(spec)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit="run", desc=sweep.name,
-                   dynamic_ncols=True, smoothing=0.1)
-        if len(specs) - len(todo):
-            bar.set_postfix_str(f"{len(specs) - len(todo)} resumed", refresh=True)
+    if bar is not None and n_resumed:
+        bar.update(n_resumed)
+        bar.set_postfix_str(f"{sum(r.skipped for r in records.values())} resumed", refresh=True)
 
     def done(rec: RunRecord):
         records[rec.spec.index] = rec
@@ -330,101 +466,40 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
         if on_record is not None:
             on_record(rec)
 
-    mode, n_workers = "serial", 1
-    args = lambda s: (str(sweep.base_case), s.overrides, s.name, str(folder), tuple(sweep.outputs))  # noqa: E731
+    runner.run(todo, done)
+    return [records[s.index] for s in specs]
+
+
+def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None = None,
+              resume: bool = True, serial: bool = False, progress: bool = True,
+              client=None, on_record: Callable[[RunRecord], None] | None = None) -> SweepResult:
+    """Run (or resume) the sweep and write its tables; returns the records in design order.
+
+    ``serial``: plain loop in this process. Otherwise Dask: ``client`` (an existing
+    :class:`distributed.Client`), else ``scheduler`` (address of a running scheduler), else a
+    LocalCluster with ``workers`` (default: one per core, at most one per pending run) single-
+    threaded worker processes, scheduler on 127.0.0.1, no dashboard. An adaptive design runs its
+    rounds (:func:`cases.sweep.adaptive.run_adaptive`, same arguments).
+    """
+    if sweep.design.kind == "adaptive":
+        from railwear.cases.sweep.adaptive import run_adaptive
+
+        return run_adaptive(sweep, scheduler=scheduler, workers=workers, resume=resume, serial=serial,
+                            progress=progress, client=client, on_record=on_record)
+    t0 = time.perf_counter()
+    specs = expand(sweep)
+    folder = prepare_folder(sweep)
+    records: dict[int, RunRecord] = {}
+    runner = Runner(sweep, folder, serial=serial, scheduler=scheduler, workers=workers, client=client)
+    bar = progress_bar(sweep, len(specs), progress)
     try:
-        if serial:
-            for spec in todo:
-                for attempt in range(1, sweep.retries + 2):
-                    try:
-                        rec = _record(spec, execute_run(*args(spec), numba_threads=1, checks=sweep.checks))
-                        break
-                    except (KeyboardInterrupt, SystemExit):
-                        raise
-                    except Exception as exc:  # noqa: BLE001 - crash: retry, then record
-                        if attempt > sweep.retries:
-                            rec = _crash_record(spec, exc, attempt, sweep)
-                done(rec)
-        elif todo:
-            mode, n_workers = _run_dask(sweep, todo, args, done, scheduler, workers, client)
+        run_specs(sweep, specs, runner, records, resume=resume, bar=bar, on_record=on_record)
     finally:
-        if bar is not None:
-            bar.close()
-        ordered = [records[s.index] for s in specs if s.index in records]
-        tables = write_tables(sweep, ordered)
-    return SweepResult(sweep, ordered, time.perf_counter() - t0, mode, n_workers, tables)
-
-
-def _run_dask(sweep, todo, args, done, scheduler, workers, client) -> tuple[str, int]:
-    import logging
-
-    from distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    own_client = client is None
-    if client is not None:
-        mode = "client"
-    elif scheduler:
-        client = Client(scheduler)
-        mode = "scheduler"
-    else:
-        import signal
-        import threading
-
-        from railwear.cases._dask_plugins import IgnoreSigint
-
-        n = workers or min(default_workers(), len(todo))
-        # the workers are spawned ignoring SIGINT (inherited; the plugin keeps it so for workers
-        # a nanny restarts): Ctrl-C is this process's to handle (stop, write the table, close)
-        main = threading.current_thread() is threading.main_thread()
-        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                                   silence_logs=logging.ERROR)
-            client = Client(cluster)
-            client.register_plugin(IgnoreSigint())
+            runner.close()
         finally:
-            if main:
-                signal.signal(signal.SIGINT, old)
-        mode = "local-cluster"
-    if cluster is not None:
-        n_workers = len(cluster.workers)
-    else:
-        try:
-            n_workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
-        except TypeError:  # older distributed: no n_workers argument
-            n_workers = len(client.scheduler_info().get("workers", {}))
-    futures = {}
-    try:
-        for spec in todo:
-            fut = client.submit(execute_run, *args(spec), numba_threads=1, checks=sweep.checks,
-                                key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
-                                retries=sweep.retries)
-            futures[fut] = spec
-        for fut in as_completed(futures):
-            spec = futures[fut]
-            try:
-                rec = _record(spec, fut.result())
-            except (KeyboardInterrupt, SystemExit):
-                raise
-            except Exception as exc:  # noqa: BLE001 - crashed after the retries, or a lost worker
-                rec = _crash_record(spec, exc, sweep.retries + 1, sweep)
-            done(rec)
-    except BaseException:
-        # Ctrl-C (or an error here): the runs not yet started are cancelled (one running on a
-        # worker finishes its atomic write or is lost with its worker; a rerun resumes)
-        if futures:
-            try:
-                client.cancel(list(futures))
-            except Exception:  # noqa: BLE001 - the cluster may be going away already
-                pass
-        raise
-    finally:
-        if own_client:
-            try:
-                client.close()
-            finally:
-                if cluster is not None:
-                    cluster.close()
-    return mode, n_workers
+            if bar is not None:
+                bar.close()
+            ordered = [records[s.index] for s in specs if s.index in records]
+            tables = write_tables(sweep, ordered)
+    return SweepResult(sweep, ordered, time.perf_counter() - t0, runner.mode, runner.n_workers, tables)

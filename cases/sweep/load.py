@@ -97,7 +97,8 @@ def parse_sweep(text: str, source: str = "<string>", base_dir=None) -> Sweep:
 def _check_runs(sweep: Sweep, base_case) -> None:
     """Refuse, before anything runs (also at ``--dry-run``): an empty design, a run that repeats
     another (it would simulate the same case twice and write duplicate rows), and a run whose
-    values the case schema rejects (a string for a number, a value outside a field's range)."""
+    values the case schema rejects (a string for a number, a value outside a field's range); for an
+    adaptive design also the corners of its box (its later runs may lie anywhere in it)."""
     from railwear.cases.config import ConfigError
 
     rows = design_points(sweep)
@@ -114,16 +115,23 @@ def _check_runs(sweep: Sweep, base_case) -> None:
                                             f"remove the duplicate point or value")
         seen[key] = j
     lines: dict = {}
-    for j, row in enumerate(rows):
+    named = [(f"run {j + 1}", j, row) for j, row in enumerate(rows)]
+    if sweep.design.kind == "adaptive":   # its later runs can lie anywhere in the box: try its corners
+        import itertools
+
+        for corner in itertools.product(*[p.bounds for p in sweep.parameters]):
+            shown = ", ".join(f"{p.column} = {v:g}" for p, v in zip(sweep.parameters, corner))
+            named.append((f"the corner ({shown}) of the adaptive design's box", 0, corner))
+    for what, j, row in named:
         overrides = {**sweep.overrides, **{p.path: v for p, v in zip(sweep.parameters, row)}}
         try:
             case = base_case.with_overrides(overrides)
         except ConfigError as exc:
-            raise SweepError(src, _param_key(sweep, exc.key, j), f"run {j + 1}: {exc.reason}") from None
+            raise SweepError(src, _param_key(sweep, exc.key, j), f"{what}: {exc.reason}") from None
         if case.line.stretch is not None:      # the stretch must lie on the run's line
             reason = _stretch_reason(case, lines)
             if reason:
-                raise SweepError(src, _param_key(sweep, "line.stretch_km", j), f"run {j + 1}: {reason}")
+                raise SweepError(src, _param_key(sweep, "line.stretch_km", j), f"{what}: {reason}")
 
 
 def _stretch_reason(case, lines: dict) -> str | None:

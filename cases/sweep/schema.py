@@ -21,9 +21,10 @@ case file's units), the design, the summary fields to collect and the execution 
     count = 6
 
     [design]
-    kind = "full-grid"                # "full-grid" | "uniform" | "lhs" | "list"
+    kind = "full-grid"                # "full-grid" | "uniform" | "lhs" | "list" | "adaptive"
     # count = 20                      # runs of a uniform design / Latin hypercube
     # seed = 0                        # seed of the uniform design (large n) / LHS
+    # criterion = "ese"               # SMT LHS criterion of kind = "lhs"
     # points = [[1.0, 498.0], …]      # kind = "list": one row per run (else: zip of the values)
 
     [overrides]                       # optional: set in every run (file units)
@@ -43,6 +44,30 @@ case file's units), the design, the summary fields to collect and the execution 
 
 The runs of a :class:`Sweep` are made by :func:`cases.sweep.designs.expand`; run ``<sweep>_<id>``
 writes ``<folder>/<sweep>_<id>.h5``, the sweep its tables (:meth:`Sweep.table_paths`).
+
+An **adaptive** design (``kind = "adaptive"``, beyond the paper) does not list its runs: it starts
+from a ``count``-point Latin hypercube and adds runs by Kriging rounds until the optimum of
+``output`` moves by less than ``tolerance`` (:mod:`surrogate.adaptive` has the exact rule; the
+rounds are run by :mod:`cases.sweep.adaptive`). Its parameters need ``bounds`` (no ``count``, no
+``values``, not ``integer``)::
+
+    [design]
+    kind = "adaptive"
+    count = 12                        # initial LHS, >= number of parameters + 2; default 12
+    seed = 0                          # LHS, optimiser and infill candidates; default 0
+    criterion = "ei"                  # "ei" (expected improvement) | "mse" (largest variance)
+    batch = 1                         # runs added per round; default 1
+    max_runs = 40                     # runs in all (failed runs count); default 40
+    output = "total_wear_area_mm2"    # the column minimised, one of [outputs]; default total_wear_area_mm2
+    # patience = 1                    # rounds in a row within the tolerance that stop; default 1
+    [design.tolerance]                # per parameter, file units; default 2 % of its range
+    a = 0.002                         # by column name or path ("wheel.a" = 0.002), or a list
+    k_outer_kN_per_m = 10.0           # in [[parameters]] order: tolerance = [0.002, 10.0]
+
+``batch`` defaults to 1, not to the number of workers: the rounds, and so the runs and their ids,
+depend on the sweep file only, so that a sweep resumed on another cluster recomputes the same
+rounds. ``batch = N`` keeps N workers busy (the N points of a round are chosen together, each
+believed at its prediction, :mod:`surrogate.infill`), usually at the price of more runs in all.
 """
 from __future__ import annotations
 
@@ -58,7 +83,7 @@ from railwear.errors import RailwearError
 
 __all__ = ["SweepError", "SweepFile", "ParameterSection", "DesignSection", "OutputsSection", "ChecksSection",
            "ExecutionSection", "Parameter", "RunSpec", "Sweep", "SUMMARY_FIELDS", "CHECK_FIELDS",
-           "TABLE_FIXED_COLUMNS"]
+           "TABLE_FIXED_COLUMNS", "ADAPTIVE_KEYS", "ADAPTIVE_DEFAULTS"]
 
 #: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>)
 SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2")
@@ -143,18 +168,87 @@ class ParameterSection(BaseModel):
 
 
 class DesignSection(BaseModel):
-    """``[design]``: how the parameters are combined into runs."""
+    """``[design]``: how the parameters are combined into runs (``adaptive``: see the module doc)."""
 
     model_config = _STRICT
 
-    kind: Literal["full-grid", "uniform", "lhs", "list"] = Field(
-        "full-grid", description="full-grid | uniform | lhs | list; default full-grid.")
-    count: int | None = Field(None, ge=2, description="Number of runs of a uniform / lhs design, >= 2.")
-    seed: int = Field(0, ge=0, description="Seed of the uniform design (large sizes) and the LHS; default 0.")
-    criterion: Literal["center", "maximin", "centermaximin", "correlation", "ese"] = Field(
-        "ese", description="SMT LHS criterion; default 'ese'.")
+    kind: Literal["full-grid", "uniform", "lhs", "list", "adaptive"] = Field(
+        "full-grid", description="full-grid | uniform | lhs | list | adaptive; default full-grid.")
+    count: int | None = Field(None, ge=2, description="Number of runs of a uniform / lhs design, >= 2; "
+                                                      "adaptive: size of the initial LHS (default 12).")
+    seed: int = Field(0, ge=0, description="Seed of the uniform design (large sizes), the LHS and the "
+                                           "adaptive rounds; default 0.")
+    criterion: str | None = Field(
+        None, description="lhs: SMT LHS criterion (center, maximin, centermaximin, correlation, ese; "
+                          "default 'ese'); adaptive: infill criterion (ei, mse; default 'ei').")
     points: list[list[Scalar]] | None = Field(
         None, description="kind = 'list': one row of parameter values per run (parameter order).")
+    batch: int | None = Field(None, ge=1, description="adaptive: runs proposed per round, >= 1; default 1 "
+                                                      "(the rounds do not depend on the cluster's size).")
+    tolerance: list[float] | dict[str, float] | None = Field(
+        None, description="adaptive: stop when the optimum moves by less than this per parameter "
+                          "(file units): a list in [[parameters]] order, or a table by column name or "
+                          "path; default 2 % of each parameter's range.")
+    max_runs: int | None = Field(None, ge=2, description="adaptive: most runs in all (failed ones count), "
+                                                         ">= count; default 40.")
+    patience: int | None = Field(None, ge=1, description="adaptive: consecutive rounds within the tolerance "
+                                                         "that stop; default 1.")
+    output: str | None = Field(None, description="adaptive: the output column minimised; default "
+                                                 "'total_wear_area_mm2'.")
+
+    @field_validator("tolerance", mode="before")
+    @classmethod
+    def _tolerance(cls, value):
+        """A list or a table of positive finite numbers (checked here, so that an error names the
+        element, not a member of the union)."""
+        import math
+
+        if value is None:
+            return value
+        if isinstance(value, list):
+            items = list(enumerate(value))
+        elif isinstance(value, dict):
+            items = list(value.items())
+        else:
+            raise ValueError(f"must be an array (in [[parameters]] order) or a table (by parameter), "
+                             f"got {value!r}")
+        for key, v in items:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise KeyedError((key,), f"must be a number, got {v!r}")
+            if not math.isfinite(v) or v <= 0:
+                raise KeyedError((key,), f"must be a positive number, got {v!r}")
+        return value
+
+    @model_validator(mode="after")
+    def _criterion(self) -> "DesignSection":
+        allowed = {"lhs": LHS_CRITERIA, "adaptive": INFILL_CRITERIA}.get(self.kind)
+        if self.criterion is not None:
+            if allowed is None:
+                raise KeyedError("criterion", f"not used by a {self.kind} design")
+            if self.criterion not in allowed:
+                raise KeyedError("criterion", f"a {self.kind} design's criterion must be one of "
+                                              f"{', '.join(allowed)}, got {self.criterion!r}")
+        if self.kind != "adaptive":
+            for key in ADAPTIVE_KEYS:
+                if getattr(self, key) is not None:
+                    raise KeyedError(key, f"only used by kind = 'adaptive' (kind is '{self.kind}')")
+        return self
+
+    @property
+    def lhs_criterion(self) -> str:
+        """SMT LHS criterion of an lhs design (and of an adaptive design's initial LHS: 'ese')."""
+        return self.criterion if self.kind == "lhs" and self.criterion else "ese"
+
+
+#: the [design] keys of kind = "adaptive" only
+ADAPTIVE_KEYS = ("batch", "tolerance", "max_runs", "patience", "output")
+#: defaults of an adaptive design
+ADAPTIVE_DEFAULTS = {"count": 12, "criterion": "ei", "batch": 1, "max_runs": 40, "patience": 1,
+                     "output": "total_wear_area_mm2", "tolerance_fraction": 0.02}
+#: the criteria of surrogate.design.LHS_CRITERIA and surrogate.infill.CRITERIA (not imported here:
+#: loading a sweep file need not load scipy; tests/test_adaptive.py checks they agree)
+LHS_CRITERIA = ("center", "maximin", "centermaximin", "correlation", "ese")
+INFILL_CRITERIA = ("ei", "mse")
 
 
 class OutputsSection(BaseModel):
@@ -311,3 +405,7 @@ class Sweep:
     def table_paths(self) -> tuple[Path, Path, Path]:
         f = self.folder_abs()
         return f / f"{self.name}_results.csv", f / f"{self.name}_results.h5", f / f"{self.name}_surrogate.csv"
+
+    def adaptive_path(self) -> Path:
+        """``<folder>/<sweep>_adaptive.json``: the rounds of an adaptive design."""
+        return self.folder_abs() / f"{self.name}_adaptive.json"
