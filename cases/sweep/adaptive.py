@@ -30,8 +30,8 @@ import numpy as np
 
 from railwear.cases.atomic import atomic_output
 from railwear.cases.sweep.designs import adaptive_settings, make_run, run_id_width
-from railwear.cases.sweep.execution import (RunRecord, Runner, SweepResult, prepare_folder, progress_bar,
-                                            run_specs)
+from railwear.cases.sweep.execution import (RunRecord, Runner, SweepResult, close_runner, prepare_folder,
+                                            progress_bar, run_specs)
 from railwear.cases.sweep.schema import RunSpec, Sweep
 from railwear.cases.sweep.tables import write_tables
 
@@ -130,11 +130,7 @@ def run_adaptive(sweep: Sweep, *, scheduler: str | None = None, workers: int | N
     try:
         result = adaptive_minimum(evaluate, bounds, on_round=on_round, **kwargs)
     finally:
-        try:
-            runner.close()
-        finally:
-            if bar is not None:
-                bar.close()
+        close_runner(runner, bar)
     doc = adaptive_document(sweep, settings, specs, records, rounds, result.stop_reason,
                             time.perf_counter() - t0)
     _write_json(json_path, doc)

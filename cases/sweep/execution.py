@@ -69,6 +69,7 @@ from railwear.cases.sweep.schema import CHECK_FIELDS, ChecksSection, RunSpec, Sw
 from railwear.cases.sweep.tables import write_tables
 
 __all__ = ["RunRecord", "SweepResult", "run_sweep", "run_specs", "Runner", "prepare_folder", "progress_bar",
+           "close_runner",
            "execute_run", "build_run_case", "checks_path", "run_checks_of", "default_workers"]
 
 
@@ -300,6 +301,15 @@ def prepare_folder(sweep: Sweep) -> Path:
     return folder
 
 
+def close_runner(runner: "Runner", bar) -> None:
+    """Close the runner (its cluster) and then the progress bar, even if the first fails."""
+    try:
+        runner.close()
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def progress_bar(sweep: Sweep, total: int, enabled: bool):
     """The sweep's tqdm bar (None when ``enabled`` is false)."""
     if not enabled:
@@ -496,10 +506,8 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
         run_specs(sweep, specs, runner, records, resume=resume, bar=bar, on_record=on_record)
     finally:
         try:
-            runner.close()
+            close_runner(runner, bar)
         finally:
-            if bar is not None:
-                bar.close()
             ordered = [records[s.index] for s in specs if s.index in records]
             tables = write_tables(sweep, ordered)
     return SweepResult(sweep, ordered, time.perf_counter() - t0, runner.mode, runner.n_workers, tables)
