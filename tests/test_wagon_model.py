@@ -201,6 +201,22 @@ def test_a_continued_run_writes_into_the_first_runs_buffers(table, straight_trac
         m.run(0.1, record="all", continue_from=(first, 1))      # its buffers hold samples, not records
 
 
+def test_a_continued_run_that_fails_before_its_first_checkpoint_keeps_the_earlier_samples(table, straight_track):
+    """A continuing run's start is its first checkpoint *with the samples before it*: a retry
+    from it must not overwrite the earlier parts' samples (it did: a full-line pass whose retry
+    followed a step-zone boundary or another retry within 100 m kept only the km after it)."""
+    from railwear.wagon_model.errors import DerailmentError
+
+    m = WagonModel(SgnssWagon("laden"), table, straight_track, 10.0)
+    first = m.run(0.5, sample_every=2, record="samples", checkpoint_every=100.0)
+    k = first.time.size
+    m.lift_limit = -1.0           # every loaded wheel "lifts": the next run fails at its first step
+    with pytest.raises(DerailmentError) as info:
+        m.run(0.5, sample_every=2, record="samples", checkpoint_every=100.0, continue_from=(first, k))
+    state, k_cp = info.value.result.checkpoint
+    assert k_cp == k and state["time"] == pytest.approx(first.time[-1], abs=0.02)
+
+
 def test_saved_state_errors(table, straight_track, tmp_path):
     from railwear.wagon_model.errors import SimulationError
     from railwear.wagon_model.model import load_state

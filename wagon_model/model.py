@@ -611,7 +611,9 @@ class WagonModel:
         state = {"k": k_start, "step": 0, "error": None, "t_next": t_start + dt_sample, "done": False,
                  "t_last": t_start}
         if checkpoint_every is not None:
-            state["checkpoints"] = [(self.state(initial=True), 0)]
+            # the start is a checkpoint with the samples before it: k_start of a continuing run
+            # (0 would let a retry from it overwrite the samples of every earlier part)
+            state["checkpoints"] = [(self.state(initial=True), k_start)]
             state["cp_next"] = self.s_drive[0] + checkpoint_every
         car_node = self.car[0]
         OV = exu.OutputVariableType
