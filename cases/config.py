@@ -585,6 +585,27 @@ class SolverSection(BaseModel):
                     "its start at half the step, before the failure stands, in [0, 3]. A failure "
                     "that is gone at half the step was the integrator's (unresolved flange impacts); "
                     "each retry is logged as a warning. Default 1. → case.solver.step_halvings")
+    lift_limit_mm: float = Field(
+        28.0, gt=0.0, le=100.0,
+        description="Wheel lift off the rail [mm] that stops a dynamics pass as a derailment (and "
+                    "starts the half-step retry), in (0, 100]. Default 28 (the S1002 flange height). "
+                    "→ case.solver.lift_limit [m]")
+    long_step_s: float | None = Field(
+        None, gt=0.0, le=0.02,
+        description="A longer time step [s] for the straight and gently curved zones of the line "
+                    "(|R| >= long_step_min_radius_m within 30 m of the car body, zones >= 100 m; "
+                    "wagon_model.step_schedule), in (0, 0.02]; step_s stays the step elsewhere. "
+                    "Default none (step_s everywhere). → case.solver.long_step [s] or None")
+    long_step_min_radius_m: float = Field(
+        400.0, gt=0.0,
+        description="Smallest curve radius [m] run at long_step_s. Default 400. "
+                    "→ case.solver.long_step_min_radius [m]")
+
+    @model_validator(mode="after")
+    def _long_step_not_shorter(self):
+        if self.long_step_s is not None and self.long_step_s < self.step_s:
+            raise KeyedError("long_step_s", f"must be >= step_s ({self.step_s:g} s), got {self.long_step_s:g} s")
+        return self
 
 
 class OutputSection(BaseModel):
@@ -723,6 +744,9 @@ class SolverCase:
     step: float                 #: time step [s]
     spectral_radius: float      #: generalized-alpha rho_inf [-]
     step_halvings: int = 1      #: re-runs of a failed pass at half the step [-]
+    lift_limit: float = 28e-3           #: wheel lift that stops a pass as a derailment [m]
+    long_step: float | None = None      #: step of the gentle zones [s], or None
+    long_step_min_radius: float = 400.0  #: smallest radius run at long_step [m]
 
 
 @dataclass(frozen=True)
@@ -802,7 +826,9 @@ class Case:
                           sampling_tolerance=we.sampling_tolerance,
                           sampling_y_tolerance=we.sampling_y_tolerance_mm * 1e-3,
                           sampling_spacing=we.sampling_spacing_m),
-            solver=SolverCase(step=so.step_s, spectral_radius=so.spectral_radius, step_halvings=so.step_halvings),
+            solver=SolverCase(step=so.step_s, spectral_radius=so.spectral_radius, step_halvings=so.step_halvings,
+                              long_step=so.long_step_s, long_step_min_radius=so.long_step_min_radius_m,
+                              lift_limit=so.lift_limit_mm * 1e-3),
             output=OutputCase(folder=Path(o.folder), sample_every=o.sample_every_m,
                               thin_samples=o.thin_samples, figures=o.figures),
             raw=raw,

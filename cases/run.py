@@ -257,6 +257,8 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
 
         kw = dict(irregularities=irr, mu=case.contact.mu, step=case.solver.step,
                   spectral_radius=case.solver.spectral_radius, step_halvings=case.solver.step_halvings,
+                  long_step=case.solver.long_step, long_step_min_radius=case.solver.long_step_min_radius,
+                  lift_limit=case.solver.lift_limit,
                   sample_every=case.output.sample_every, gauge=case.track.gauge,
                   flange_back=case.track.flange_back, progress=on_step, record="samples")
         if workers > 1:

@@ -3,9 +3,12 @@
 integrator's when it is gone at the smaller step, and stands when it is not.
 
 The numerical case is real: the tare wagon on the S-curve test line (R 150 m) with little
-numerical damping (generalized-alpha ρ∞ = 0.9) at a 10 ms step lifts a wheel off the rail in
-the first transition, s ≈ 140 m; at 5 ms it runs through. (At the default ρ∞ = 0.7 both run
-through: the unresolved flange impacts are what numerical damping removes.)"""
+numerical damping (generalized-alpha ρ∞ = 0.9) at a 10 ms step lifts its wheels off the rail
+in the first transition by 14–33 mm (unresolved flange impacts); at 5 ms no wheel lifts at all.
+Whether a 10 ms lift passes the 28 mm flange height is chaotic (it moved with a numpy/numba
+update: 26.4 mm), so the case stops a pass at a 5 mm lift (``[solver] lift_limit_mm``), which
+the 10 ms pass always exceeds and the 5 ms pass never reaches. (At the default ρ∞ = 0.7 both
+run through: the unresolved flange impacts are what numerical damping removes.)"""
 from __future__ import annotations
 
 import logging
@@ -39,6 +42,7 @@ model = "rigid"        # the numerical case above is the rigid track's (on the s
 gauge_mm = {gauge_mm}
 [solver]
 spectral_radius = 0.9
+lift_limit_mm = 5.0     # see the module docstring
 """)
     case = load_case(path)
     line = load_line(case.line.file, v_stop_kmh=case.line.v_stop * 3.6)
@@ -50,7 +54,7 @@ def _run(case, route, step, halvings):
     return simulate_stretch(wheel_profiles(case), rail_source(case), route.forward, route.speed_forward,
                             wagon(case), mu=case.contact.mu, step=step, spectral_radius=case.solver.spectral_radius,
                             step_halvings=halvings, gauge=case.track.gauge, flange_back=case.track.flange_back,
-                            record="samples")
+                            lift_limit=case.solver.lift_limit, record="samples")
 
 
 def test_a_derailment_gone_at_half_the_step_is_retried_and_logged(tmp_path, caplog):
@@ -62,12 +66,17 @@ def test_a_derailment_gone_at_half_the_step_is_retried_and_logged(tmp_path, capl
     with caplog.at_level(logging.WARNING, logger="railwear.wagon_model"):
         run = _run(case, route, 0.01, 1)
     assert run.step == pytest.approx(0.005)
-    ((h, message, s_from, s_to, h_used),) = run.retried
-    assert h == pytest.approx(0.01) and h_used == pytest.approx(0.005) and "lifted" in message
+    # the first retry: the 10 ms failure above, run again at 5 ms (the reverse curve's transition
+    # may need a second one: each retry is a 10 ms failure run again at 5 ms)
+    assert run.retried and all(r[0] == pytest.approx(0.01) and r[4] == pytest.approx(0.005)
+                               and "lifted" in r[1] for r in run.retried)
+    (h, message, s_from, s_to, h_used) = run.retried[0]
     s_fail = float(info.value.result.s[-1])
     # from the older of the last two checkpoints (every 100 m from the start at s = 10 m) to 50 m
     # past the failure: only that part ran at 5 ms
     assert s_fail - 200.0 <= s_from <= s_fail - 100.0 + 1.0 and s_to == pytest.approx(s_fail + 50.0, abs=1.0)
+    # the parts of the pass: 10 ms up to the failure, 5 ms from the checkpoint, 10 ms again
+    assert [p[2] for p in run.parts[:3]] == [0.01, 0.005, 0.01]
     assert any("again at 5 ms" in r.getMessage() for r in caplog.records)
     # the samples cover the whole stretch once, in order (the car body from 10 m in to 16 m
     # before the end)
@@ -137,7 +146,21 @@ def test_a_retried_pass_is_recorded_in_the_result_file(tmp_path):
                                 "contact.fastrip_grid": [20, 20]})
     summary = run_case(case, quiet=True)
     assert summary.status == "complete", summary.reason
-    (line,) = railwear.open_result(summary.result_file).meta.retried_passes
-    assert line.startswith("iteration 1 forward: ") and "lifted" in line
-    assert line.endswith(" m ran again at 5 ms") and "at 10 ms; s = " in line
-    assert f"  retried at half the step: {line}" in read_summary(summary.result_file).lines()
+    lines = railwear.open_result(summary.result_file).meta.retried_passes
+    assert lines                      # one or two (the second transition), as above
+    for line in lines:
+        assert line.startswith("iteration 1 forward: ") and "lifted" in line
+        assert line.endswith(" m ran again at 5 ms") and "at 10 ms; s = " in line
+        assert f"  retried at half the step: {line}" in read_summary(summary.result_file).lines()
+
+
+@pytest.mark.parametrize("bad", ["0", "-5", "150", '"28"'])
+def test_a_bad_lift_limit_is_a_one_line_error(tmp_path, bad):
+    from railwear.errors import RailwearError
+
+    p = tmp_path / "c.toml"
+    p.write_text(f'[vehicle]\nload = "tare"\n[line]\nfile = "{(EXAMPLES / "s_curve_r150.csv").as_posix()}"\n'
+                 f'[solver]\nlift_limit_mm = {bad}\n')
+    with pytest.raises(RailwearError, match="lift_limit_mm") as info:
+        load_case(p)
+    assert "\n" not in str(info.value)

@@ -238,6 +238,11 @@ def _speed_nodes(speed, track_sample: dict) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(sp_s), np.ascontiguousarray(sp_v)
 
 
+#: a wheel lifting more than this off the rail stops a run as a derailment [m]: the S1002
+#: flange height (28 mm), past which the flange no longer holds the wheel on the rail
+LIFT_LIMIT = 28e-3
+
+
 class WagonModel:
     """Build the Exudyn model of the wagon on a track (see the module docstring).
 
@@ -252,7 +257,7 @@ class WagonModel:
     def __init__(self, wagon: SgnssWagon, tables, track_sample: dict, speed, *, irregularities=None,
                  s_start: float = 20.0, layout: WagonLayout = WagonLayout(), y0: float = 0.0,
                  mu: float | None = None, creep=None, step: float = 5e-3, spectral_radius: float = 0.7,
-                 jacobian: bool = True, lift_limit: float = 28e-3, despin: bool = True,
+                 jacobian: bool = True, lift_limit: float = LIFT_LIMIT, despin: bool = True,
                  inclinations=None):
         import exudyn as exu
         from exudyn import itemInterface as ei

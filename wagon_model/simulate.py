@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from railwear.wagon_model.errors import DerailmentError, SimulationError
-from railwear.wagon_model.model import RunResult, WagonModel
+from railwear.wagon_model.model import LIFT_LIMIT, RunResult, WagonModel
 from railwear.wagon_model.parameters import SgnssWagon
 from railwear.wagon_model.contact_tables import dynamics_table, fit_problem
+from railwear.wagon_model.step_schedule import step_zones
 
 _log = logging.getLogger("railwear.wagon_model")
 
@@ -39,6 +40,9 @@ class StretchRun:
     step: float = 0.0      #: the time step of the run [s] (smaller than asked after a retry)
     #: the failed runs before it: (step [s], failure message) each
     retried: tuple = ()
+    #: every part the pass ran, in order: (car body s from [m], s to [m], step [s]); a part ends
+    #: at a step-zone boundary (``long_step``), at a failure, or at the end of a retry
+    parts: tuple = ()
 
 
 #: contact tables kept for reuse (:func:`contact_table`): 8 wheelsets' worth at two rail
@@ -142,6 +146,8 @@ def stretch_tables(wheels, rail, track_sample: dict, wagon: SgnssWagon, *, gauge
 def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon, *, irregularities=None,
                      mu: float | None = None, step: float = 5e-3, spectral_radius: float = 0.7,
                      step_halvings: int = 1, sample_every: float = 0.1,
+                     long_step: float | None = None, long_step_min_radius: float = 400.0,
+                     lift_limit: float = LIFT_LIMIT,
                      gauge: float = 1.435, flange_back: float = 1.360, progress=None,
                      record: str = "all") -> StretchRun:
     """Run the wagon over the whole track sample.
@@ -156,7 +162,11 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
     only what the wear step needs). The contact tables come from :func:`contact_table` (reused for
     unchanged profiles). The track is elastic if ``wagon.track`` is a
     :class:`wagon_model.parameters.DiscreteTrack`. ``step`` [s] and ``spectral_radius`` [-] are the
-    generalized-alpha integrator's.
+    generalized-alpha integrator's; ``lift_limit`` [m] the wheel lift that stops the pass as a
+    derailment (:class:`wagon_model.model.WagonModel`). With ``long_step`` [s] the pass runs at that step on the
+    straight and gently curved zones (``|R| ≥ long_step_min_radius`` [m] with a margin,
+    :func:`wagon_model.step_schedule.step_zones`) and at ``step`` elsewhere; each zone boundary
+    continues the run at the other step.
 
     A run that fails (a :class:`~wagon_model.errors.DerailmentError` or a solver failure) is run
     again at half the step from a state kept 100–200 m before the failure (``CHECKPOINT_EVERY``)
@@ -183,14 +193,18 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
                               f"(needs > {START_OFFSET + END_MARGIN + 1:.0f} m)", "stretch")
     duration = travel_time(sp_s, sp_v, s_start, s_end)
     v_mean = (s_end - s_start) / duration
+    if long_step is not None and not (isinstance(long_step, (int, float)) and 0 < long_step <= 0.05):
+        raise SimulationError(f"must be a step in (0, 0.05] s, got {long_step!r}", "long_step")
+    zones = step_zones(s, track_sample["curvature"], s_start, s_end, float(step), long_step, long_step_min_radius)
     model = WagonModel(wagon, tables, track_sample, (sp_s, sp_v), irregularities=irregularities,
-                       s_start=s_start, mu=mu, step=step, spectral_radius=spectral_radius, inclinations=incl)
+                       s_start=s_start, mu=mu, step=zones[0][2], spectral_radius=spectral_radius,
+                       inclinations=incl, lift_limit=lift_limit)
     h_min = float(step) / 2 ** step_halvings
     # every part of a retried pass writes into the first part's sample buffers (WagonModel.run
     # continue_from), so the pass holds its samples once: `last` is the record so far and
     # `k_next` the sample the next part starts at
-    last, k_next, retried, wall = None, 0, [], 0.0
-    target = s_end
+    last, k_next, retried, wall, parts = None, 0, [], 0.0, []
+    target = zones[0][1]
     try:
         while True:
             s_now = float(model.s_drive[0])
@@ -198,16 +212,19 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
             # slow): the run stops when the car body reaches the target
             budget = 1.2 * travel_time(sp_s, sp_v, s_now, max(target, s_now + 1.0)) + 5.0
             n_every = max(1, int(round(sample_every / (v_mean * model.step))))
+            h_part = model.step
             try:
                 last = model.run(budget, sample_every=n_every, progress=progress, stop_at_s=target,
                                  record=record, checkpoint_every=CHECKPOINT_EVERY,
                                  continue_from=None if last is None else (last, k_next))
                 k_next = last.time.size
                 wall += last.wall_time
+                parts.append((s_now, float(model.s_drive[0]), h_part))
             except SimulationError as exc:
                 res = exc.result
                 if res is not None:
                     wall += res.wall_time
+                    parts.append((s_now, float(res.s[-1]) if res.s.size else s_now, h_part))
                 if (not _retriable(exc) or model.step / 2 < h_min * (1 - 1e-9) or res is None
                         or res.checkpoint is None or len(retried) >= MAX_RETRIES):
                     if retried:
@@ -230,12 +247,14 @@ def simulate_stretch(wheels, rail, track_sample: dict, speed, wagon: SgnssWagon,
                 continue
             if target >= s_end:
                 break
-            model.step, target = float(step), s_end      # past the failure: back to the full step
+            # past a failure, or at a zone boundary: the step and the end of the zone the car is in
+            model.step, target = _zone_at(zones, float(model.s_drive[0]))
     finally:
         model.close()     # else the model (and its tables) would never be freed (WagonModel.close)
     result = dataclasses.replace(last, wall_time=wall, checkpoint=None)
     return StretchRun(result.contact_samples(), float(result.s[-1] - result.s[0]) if result.s.size else 0.0,
-                      result, step=min(r[4] for r in retried) if retried else float(step), retried=tuple(retried))
+                      result, step=min(r[4] for r in retried) if retried else float(step), retried=tuple(retried),
+                      parts=tuple(parts))
 
 
 #: a run keeps a restart state every this many metres [m]; a failure restarts from the older of
@@ -245,6 +264,14 @@ CHECKPOINT_EVERY = 100.0
 RETRY_PAST = 50.0
 #: at most this many retries per pass
 MAX_RETRIES = 50
+
+
+def _zone_at(zones, s_now: float) -> tuple[float, float]:
+    """(step [s], zone end [m]) of the zone holding car-body chainage ``s_now`` [m]."""
+    for a, b, h in zones:
+        if s_now < b:
+            return h, b
+    return zones[-1][2], zones[-1][1]
 
 
 def _retriable(exc: SimulationError) -> bool:
