@@ -240,7 +240,8 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     state = {"iteration": 0, "thinned": None, "retried": []}
     thin = case.output.thin_samples
 
-    def simulate(profiles, direction):
+    def simulate(profiles, leg):
+        direction = leg.direction
         fwd = direction == "forward"
         if case.line.direction == "reverse":
             fwd = not fwd

@@ -13,9 +13,9 @@ def _simulate_factory(n=400, calls=None):
     samples = synthetic_samples(n, seed=4, speed=12.0, dt=1e-3)
     distance = float(np.sum(samples.speed * samples.dt))
 
-    def simulate(profiles, direction):
+    def simulate(profiles, leg):
         if calls is not None:
-            calls.append(direction)
+            calls.append(leg.direction)
         return samples, distance, None
 
     return simulate, distance

@@ -1,0 +1,137 @@
+"""When the wheels reach the EN 15313 limits: the re-profiling mileage (issue 19).
+
+Four limit checks on the flange measures of :mod:`wear.flange` (Sh, Sd, qR per wheel), with the
+limit values of :class:`wear.flange.FlangeLimits` (920 mm wheel, **assumed values [A]**, see
+there):
+
+=========  ============================  ===================================
+name       reached when                  worn by
+=========  ============================  ===================================
+``Sh_max`` Sh ≥ sh_max (36 mm)           tread wear at the rolling circle
+``Sd_min`` Sd ≤ sd_min (22 mm)           flange wear
+``Sd_max`` Sd ≥ sd_max (33 mm)           tread wear (the Sd point moves down the flange)
+``qR_min`` qR ≤ qR_min (6.5 mm)          flange wear steepening the flange face
+=========  ============================  ===================================
+
+The measures are known at the step mileages only; the mileage at which a limit is reached is
+**interpolated linearly between the two step mileages around it** (the last step at which the
+measure was inside the limit and the first at which it was not): with the margin
+``m(M) = limit − value`` (``value − limit`` for the minimum limits), ``M* = M_j + m_j /
+(m_j − m_k) · (M_k − M_j)``. A measure that is not measurable (NaN) at a step is skipped. A limit
+already reached by the new profile is reached at the first mileage given (0).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from railwear.wear.errors import WearError
+from railwear.wear.flange import FlangeLimits
+
+__all__ = ["LIMIT_NAMES", "LimitReached", "limit_margins", "limit_crossings", "first_limit", "limits_reached"]
+
+#: the limit checks, in this order everywhere (result files, tables)
+LIMIT_NAMES = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
+#: (index of the measure in (Sh, Sd, qR), +1 for an upper limit / -1 for a lower one, FlangeLimits field)
+_CHECKS = ((0, +1, "sh_max"), (1, -1, "sd_min"), (1, +1, "sd_max"), (2, -1, "qr_min"))
+
+
+@dataclass(frozen=True)
+class LimitReached:
+    """The first limit reached: ``mileage`` [m], ``wheel`` (index), ``limit`` (name, one of
+    :data:`LIMIT_NAMES`)."""
+
+    mileage: float
+    wheel: int
+    limit: str
+
+
+def _limits(limits) -> FlangeLimits:
+    if limits is None:
+        return FlangeLimits()
+    if not isinstance(limits, FlangeLimits):
+        raise WearError("limits", f"must be a FlangeLimits, not {type(limits).__name__}")
+    return limits
+
+
+def limit_margins(flange, limits: FlangeLimits | None = None) -> np.ndarray:
+    """Margins to the limits, ``(..., 4)`` [m] for flange measures ``(..., 3)`` (Sh, Sd, qR) [m]:
+    positive inside the limit, ≤ 0 reached; NaN where the measure is NaN."""
+    lim = _limits(limits)
+    f = np.asarray(flange, dtype=float)
+    if f.ndim < 1 or f.shape[-1] != 3:
+        raise WearError("flange", f"must have the measures Sh, Sd, qR on its last axis, got shape {f.shape}")
+    out = np.empty(f.shape[:-1] + (len(_CHECKS),))
+    for j, (m, sense, field) in enumerate(_CHECKS):
+        bound = getattr(lim, field)
+        out[..., j] = (bound - f[..., m]) if sense > 0 else (f[..., m] - bound)
+    return out
+
+
+def limits_reached(flange, limits: FlangeLimits | None = None, stop_on=LIMIT_NAMES) -> np.ndarray:
+    """``(..., 4)`` bool: the limits of ``stop_on`` reached by the measures ``(..., 3)`` [m]."""
+    names = _names(stop_on)
+    marg = limit_margins(flange, limits)
+    with np.errstate(invalid="ignore"):
+        hit = np.isfinite(marg) & (marg <= 0.0)
+    hit[..., [j for j, n in enumerate(LIMIT_NAMES) if n not in names]] = False
+    return hit
+
+
+def _names(stop_on) -> tuple:
+    names = tuple(stop_on)
+    bad = [n for n in names if n not in LIMIT_NAMES]
+    if bad:
+        raise WearError("stop_on", f"unknown limit {bad[0]!r} (allowed: {', '.join(LIMIT_NAMES)})")
+    return names
+
+
+def limit_crossings(mileage, flange, limits: FlangeLimits | None = None) -> np.ndarray:
+    """Mileage [m] at which each wheel reaches each limit, ``(n_wheels, 4)``, NaN where it is not
+    reached within the steps given (interpolated between steps, see the module docstring).
+
+    ``mileage`` (k+1,) [m] increasing (0 = the new profile), ``flange`` (k+1, n_wheels, 3) [m]."""
+    M = np.asarray(mileage, dtype=float)
+    marg = limit_margins(flange, limits)
+    if marg.ndim != 3 or marg.shape[0] != M.shape[0] or M.ndim != 1:
+        raise WearError("flange", f"must be (k+1, n_wheels, 3) with k+1 = {M.shape[0]} mileages, "
+                                  f"got {np.shape(flange)}")
+    if np.any(~np.isfinite(M)) or np.any(np.diff(M) < 0):
+        raise WearError("mileage", "must be finite and non-decreasing")
+    out = np.full(marg.shape[1:], np.nan)
+    for w in range(marg.shape[1]):
+        for j in range(marg.shape[2]):
+            out[w, j] = _crossing(M, marg[:, w, j])
+    return out
+
+
+def _crossing(M: np.ndarray, m: np.ndarray) -> float:
+    last = None                              # last step with a finite margin > 0
+    for k in range(m.size):
+        if not math.isfinite(m[k]):
+            continue
+        if m[k] <= 0.0:
+            if last is None:
+                return float(M[k])
+            mj, Mj = m[last], M[last]
+            return float(Mj + mj / (mj - m[k]) * (M[k] - Mj))
+        last = k
+    return math.nan
+
+
+def first_limit(crossings, stop_on=LIMIT_NAMES) -> LimitReached | None:
+    """The first of the ``stop_on`` limits reached in ``crossings`` (n_wheels, 4) [m]
+    (:func:`limit_crossings`), or None when none is reached; ties go to the lower wheel and the
+    earlier limit of :data:`LIMIT_NAMES`."""
+    names = _names(stop_on)
+    c = np.asarray(crossings, dtype=float)
+    if c.ndim != 2 or c.shape[1] != len(LIMIT_NAMES):
+        raise WearError("crossings", f"must be (n_wheels, {len(LIMIT_NAMES)}), got {c.shape}")
+    best = None
+    for w in range(c.shape[0]):
+        for j, name in enumerate(LIMIT_NAMES):
+            if name in names and math.isfinite(c[w, j]) and (best is None or c[w, j] < best.mileage):
+                best = LimitReached(float(c[w, j]), w, name)
+    return best
