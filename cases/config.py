@@ -54,9 +54,12 @@ __all__ = [
     "WearCase",
     "SolverCase",
     "OutputCase",
+    "TrafficCase",
+    "LimitsCase",
     "CaseFile",
     "load_case",
     "parse_case",
+    "same_case",
     "K_TOTAL_KN_PER_M",
     "K_SUM_MAX_KN_PER_M",
     "WHEEL_POSITIONS",
@@ -79,6 +82,13 @@ _PRIMARY_RESERVED = {"k_outer": "k_outer_kN_per_m", "k_inner": "k_inner_kN_per_m
 #: SgnssWagon fields set elsewhere in the case (not allowed in [vehicle.wagon])
 _WAGON_RESERVED = {"load_state": "vehicle.load", "wheel_rail_friction": "contact.mu",
                    "back_to_back": "track.flange_back_mm"}
+#: defaults of the long-term keys given as None in the file schema (so that they are refused when
+#: they do not apply, and left out of the echo): cap of an until = "reprofile" run [km] [A] and
+#: the adaptive step (wear.step_control) [A]
+DEFAULT_MAX_MILEAGE_KM = 300000.0
+DEFAULT_STEP_MAX_MM = 0.05
+DEFAULT_STEP_GROWTH = 1.5
+DEFAULT_STEP_CHANGE_TOLERANCE = 0.2
 #: groups of keys of which at most one may be given; an override of one drops the others
 _EXCLUSIVE = (("wheel", ("profile", "a", "file")), ("wear", ("mileage_km", "trips")))
 
@@ -258,6 +268,22 @@ class VehicleSection(BaseModel):
         except ParameterError as exc:
             raise KeyedError(_parameter_key(exc, "wagon", self.wagon, "wagon"), exc.reason) from None
         return self
+
+    def wagon_problem(self, load: str) -> tuple[str, str] | None:
+        """``(key, reason)`` if the wagon of these springs and overrides cannot be built with the
+        load state ``load`` (a [traffic] leg's), else None."""
+        from railwear.wagon_model.errors import ParameterError
+        from railwear.wagon_model.parameters import CentrePivot, LoadState, PrimarySuspension, SgnssWagon, SideBearer
+
+        try:
+            SgnssWagon(load_state=LoadState(load),
+                       primary=PrimarySuspension(k_outer=self.k_outer_kN_per_m * 1e3,
+                                                 k_inner=self.k_inner_resolved * 1e3, **self.primary),
+                       side_bearer=SideBearer(**self.side_bearer), centre_pivot=CentrePivot(**self.centre_pivot),
+                       **self.wagon)
+        except ParameterError as exc:
+            return _parameter_key(exc, "wagon", self.wagon, "wagon"), exc.reason
+        return None
 
     @property
     def k_inner_resolved(self) -> float:
@@ -503,6 +529,57 @@ class ContactSection(BaseModel):
                     "dynamics always use the FaStrip creep law. Default 'fastrip'. → case.contact.method")
 
 
+#: the EN 15313 limit checks (wear.limits.LIMIT_NAMES; not imported: loading a case need not load numba)
+LIMIT_NAMES = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
+
+
+class LimitsSection(BaseModel):
+    """``[wear.limits]``: EN 15313 wheel-profile limits for the 920 mm wheel of the Sgnss wagon.
+
+    **Assumed values [A]**: the in-service limits for 840 < D <= 1000 mm as commonly quoted
+    (domain brief §10.3; not read from EN 15313 itself, and the paper's Fig. 15, which lists the
+    limits it used, was not readable). Check them against the standard before relying on a
+    re-profiling mileage."""
+
+    model_config = _STRICT
+
+    sh_max_mm: float = Field(
+        36.0, gt=0.0, le=100.0,
+        description="Largest flange height Sh [mm] (EN 15313, 840 < D <= 1000 mm) [A], in (0, 100]. "
+                    "New S1002: 28.0. Default 36. → case.wear.limits.sh_max [m]")
+    sd_min_mm: float = Field(
+        22.0, gt=0.0, le=100.0,
+        description="Smallest flange thickness Sd [mm] (EN 15313, 840 < D <= 1000 mm) [A], in (0, 100], "
+                    "< sd_max_mm. New S1002: 32.5. Default 22. → case.wear.limits.sd_min [m]")
+    sd_max_mm: float = Field(
+        33.0, gt=0.0, le=100.0,
+        description="Largest flange thickness Sd [mm] (EN 15313) [A], in (0, 100]; tread wear moves "
+                    "the Sd point down the flange and thickens it. Default 33. → case.wear.limits.sd_max [m]")
+    qr_min_mm: float = Field(
+        6.5, gt=0.0, le=100.0,
+        description="Smallest flange slope quota qR [mm] (EN 15313) [A], in (0, 100]. New S1002: "
+                    "10.79. Default 6.5. → case.wear.limits.qr_min [m]")
+    stop_on: list[Literal["Sh_max", "Sd_min", "Sd_max", "qR_min"]] = Field(
+        default_factory=lambda: list(LIMIT_NAMES), min_length=1, max_length=4,
+        description="The limits that stop an until = 'reprofile' run (all are reported): names of "
+                    "Sh_max, Sd_min, Sd_max, qR_min, each at most once. Default all four. "
+                    "→ case.wear.limits.stop_on (tuple)")
+
+    @field_validator("stop_on")
+    @classmethod
+    def _unique(cls, value: list[str]) -> list[str]:
+        for i, name in enumerate(value):
+            if name in value[:i]:
+                raise KeyedError((i,), f"'{name}' is listed twice")
+        return value
+
+    @model_validator(mode="after")
+    def _order(self) -> "LimitsSection":
+        if self.sd_min_mm >= self.sd_max_mm:
+            raise KeyedError("sd_min_mm", f"must be < sd_max_mm = {self.sd_max_mm:g}, got {self.sd_min_mm:g}")
+        return self
+
+
 class WearSection(BaseModel):
     """``[wear]``: wear law, profile update and the mileage represented."""
 
@@ -527,14 +604,17 @@ class WearSection(BaseModel):
                     "or None")
     trips: int | None = Field(
         None, ge=1,
-        description="Number of trips over the stretch [-], int >= 1 (mileage = trips × stretch length, "
-                    "× 2 with round_trip). Give at most one of mileage_km / trips. Default: None "
+        description="Number of trips (traffic cycles) over the stretch [-], int >= 1 (mileage = trips × "
+                    "stretch length × the cycle's legs: × 2 with round_trip). Give at most one of "
+                    "mileage_km / trips. Default: None "
                     "(= one trip when mileage_km is not given either). → case.wear.trips or None")
     round_trip: bool = Field(
         False,
         description="If true, a trip is out and back: the stretch is run in its direction and then "
-                    "back in the opposite one (wagon turned, as the lime trains). Default false. "
-                    "→ case.wear.round_trip")
+                    "back in the opposite one with the wheelset order reversed (the wagon is not "
+                    "turned, paper §4.2), both with vehicle.load: the cycle of two legs of "
+                    "[traffic] (refused together with [traffic]). Default false. "
+                    "→ case.traffic.legs")
     sampling: Literal["all", "adaptive"] = Field(
         "adaptive",
         description="Which recorded contact patches the wear post-processing solves: 'all' (every "
@@ -557,10 +637,68 @@ class WearSection(BaseModel):
         description="Longest track distance that shares one patch solution in the adaptive "
                     "sampling [m], in (0, 100]. Default 1. → case.wear.sampling_spacing [m]")
 
+    until: Literal["mileage", "reprofile"] = Field(
+        "mileage",
+        description="When the run stops: 'mileage' (at mileage_km, or after trips cycles; default) "
+                    "or 'reprofile' (at the first EN 15313 limit of [wear.limits] stop_on reached "
+                    "by any wheel, at most max_mileage_km; mileage_km and trips are refused then). "
+                    "Either way the result gives, per wheel and limit, the mileage at which it was "
+                    "reached (interpolated linearly between the step mileages around it). "
+                    "→ case.wear.until")
+    max_mileage_km: float | None = Field(
+        None, gt=0.0, le=5.0e6,
+        description="Cap of an until = 'reprofile' run [km], in (0, 5e6]: the run stops there if no "
+                    "limit is reached before. Only with until = 'reprofile'. Default 300000 [A] "
+                    "(above any re-profiling interval). → case.wear.max_mileage [m]")
+    max_steps: int = Field(
+        2000, ge=1, le=100000,
+        description="Most wear steps (cycles) of a run [-], in [1, 100000]; a run that reaches it "
+                    "before its mileage or limit stops with stop_reason 'max_steps' (said in the "
+                    "summary). Default 2000. → case.wear.max_steps")
+    step_control: Literal["fixed", "adaptive"] = Field(
+        "fixed",
+        description="Depth step of the profile updates: 'fixed' (every step is step_mm; default) or "
+                    "'adaptive' (starts at step_mm and grows by step_growth per step up to "
+                    "step_max_mm while the wear-rate distribution's change per step shrinks, back "
+                    "towards step_mm when it exceeds step_change_tolerance; wear.step_control has "
+                    "the rule). → case.wear.step_control")
+    step_max_mm: float | None = Field(
+        None, gt=0.0, le=0.5,
+        description="Largest adaptive depth step [mm], in (0, 0.5], >= step_mm. Only with "
+                    "step_control = 'adaptive'. Default 0.05 [A]. → case.wear.step_max [m]")
+    step_growth: float | None = Field(
+        None, gt=1.0, le=4.0,
+        description="Growth factor of the adaptive step per step [-], in (1, 4]. Only with "
+                    "step_control = 'adaptive'. Default 1.5 [A]. → case.wear.step_growth")
+    step_change_tolerance: float | None = Field(
+        None, gt=0.0, le=2.0,
+        description="Relative change of the wear-rate distribution per step above which the "
+                    "adaptive step shrinks back [-], in (0, 2]. Only with step_control = "
+                    "'adaptive'. Default 0.2 [A]. → case.wear.step_change_tolerance")
+    limits: LimitsSection = Field(
+        default_factory=LimitsSection,
+        description="[wear.limits]: the EN 15313 limits (920 mm wheel, assumed values [A]) and "
+                    "which of them stop an until = 'reprofile' run. Default: the defaults of its "
+                    "keys. → case.wear.limits (LimitsCase, SI)")
+
     @model_validator(mode="after")
     def _one_mileage(self) -> "WearSection":
         if self.mileage_km is not None and self.trips is not None:
             raise KeyedError("trips", "give at most one of wear.mileage_km and wear.trips")
+        if self.until == "reprofile":
+            for key in ("mileage_km", "trips"):
+                if getattr(self, key) is not None:
+                    raise KeyedError(key, "with until = 'reprofile' the run stops at the first EN 15313 "
+                                          "limit; cap it with max_mileage_km instead")
+        elif self.max_mileage_km is not None:
+            raise KeyedError("max_mileage_km", "only used with until = 'reprofile' (until is 'mileage': "
+                                               "give mileage_km or trips)")
+        if self.step_control == "fixed":
+            for key in ("step_max_mm", "step_growth", "step_change_tolerance"):
+                if getattr(self, key) is not None:
+                    raise KeyedError(key, "only used with step_control = 'adaptive'")
+        elif self.step_max_mm is not None and self.step_max_mm < self.step_mm:
+            raise KeyedError("step_max_mm", f"must be >= step_mm = {self.step_mm:g}, got {self.step_max_mm:g}")
         return self
 
 
@@ -629,6 +767,27 @@ class OutputSection(BaseModel):
     figures: bool = Field(
         True, description="Write the figures (PNG) beside the result file. Default true. "
                           "→ case.output.figures")
+    profiles_at_km: list[float] = Field(
+        default_factory=list, max_length=50,
+        description="Mileages [km] at which the worn profiles are kept and drawn (the paper's Fig. 14b: "
+                    "[5000, 10000]), each > 0, increasing: a wear step ends exactly there (a mileage "
+                    "the run does not reach is left out). Default: none. → case.output.profiles_at [m]")
+    checkpoint: bool = Field(
+        True, description="Keep the run's state after every wear step but the last in "
+                          "<folder>/<case>.checkpoint.h5 (atomically), so that an interrupted run "
+                          "resumes from it (railwear run resumes by default, --no-resume starts "
+                          "afresh); removed when the run is complete. Default true. "
+                          "→ case.output.checkpoint")
+
+    @field_validator("profiles_at_km")
+    @classmethod
+    def _increasing(cls, value: list[float]) -> list[float]:
+        for i, v in enumerate(value):
+            if not v > 0.0:
+                raise KeyedError((i,), f"must be a mileage > 0 km, got {v:g}")
+            if i and v <= value[i - 1]:
+                raise KeyedError((i,), f"must increase: {v:g} follows {value[i - 1]:g}")
+        return value
 
     @field_validator("folder")
     @classmethod
@@ -636,6 +795,37 @@ class OutputSection(BaseModel):
         if not value.strip():
             raise ValueError("empty folder name")
         return value
+
+
+class LegSection(BaseModel):
+    """One leg of a traffic cycle in ``[traffic] legs``."""
+
+    model_config = _STRICT
+
+    direction: Literal["forward", "reverse"] = Field(
+        description="Running direction of the leg along the line file's chainage: 'forward' = "
+                    "increasing chainage (ruebeland.csv: Blankenburg → Rübeland), 'reverse' = back "
+                    "(Rübeland → Blankenburg), with the wheelset order reversed (the wagon is not "
+                    "turned). REQUIRED. → case.traffic.legs[i][0]")
+    load: Literal["tare", "laden"] = Field(
+        description="Load state of the wagon on this leg, 'tare' or 'laden' (the leg's wagon is built "
+                    "with it; vehicle.load is the load of the checks). REQUIRED. → case.traffic.legs[i][1]")
+
+
+class TrafficSection(BaseModel):
+    """``[traffic]``: the traffic cycle, a sequence of legs over the stretch (issue 19)."""
+
+    model_config = _STRICT
+
+    legs: list[LegSection] = Field(
+        min_length=1, max_length=8,
+        description="The legs of one cycle, in order, e.g. the limestone traffic of the Rübeland line "
+                    "[{direction = 'reverse', load = 'laden'}, {direction = 'forward', load = 'tare'}] "
+                    "(laden from the quarries at Rübeland down to Blankenburg, empty back). 1 … 8 "
+                    "legs. One wear step runs the whole cycle: its wear, summed over the legs, is "
+                    "scaled to the depth step, so the cycle's mix of legs is kept. The same 8 profiles "
+                    "(1L … 4R) wear on every leg. Not with wear.round_trip; line.direction stays "
+                    "'forward'. REQUIRED in [traffic]. → case.traffic.legs")
 
 
 class CaseFile(BaseModel):
@@ -652,6 +842,26 @@ class CaseFile(BaseModel):
     wear: WearSection = Field(default_factory=WearSection, description="[wear] table")
     solver: SolverSection = Field(default_factory=SolverSection, description="[solver] table")
     output: OutputSection = Field(default_factory=OutputSection, description="[output] table")
+    traffic: TrafficSection | None = Field(None, description="[traffic] table (optional): the legs of a "
+                                                             "traffic cycle")
+
+    @model_validator(mode="after")
+    def _traffic(self) -> "CaseFile":
+        if self.traffic is None:
+            return self
+        if self.wear.round_trip:
+            raise KeyedError("wear.round_trip", "give either wear.round_trip or [traffic] legs, not both "
+                                                "(a round trip is the legs forward and reverse)")
+        if self.line.direction != "forward":
+            raise KeyedError("line.direction", "with [traffic] legs each leg gives its direction along the "
+                                               "line file's chainage: leave line.direction at 'forward'")
+        for i, leg in enumerate(self.traffic.legs):
+            if leg.load != self.vehicle.load:
+                problem = self.vehicle.wagon_problem(leg.load)
+                if problem is not None:
+                    raise KeyedError(("traffic", "legs", i, "load"),
+                                     f"the wagon cannot be built {leg.load}: vehicle.{problem[0]}: {problem[1]}")
+        return self
 
 
 # =============================================================================================
@@ -735,6 +945,35 @@ class WearCase:
     sampling_tolerance: float = 0.1     #: relative tolerance of the adaptive sampling [-]
     sampling_y_tolerance: float = 1e-3  #: contact-position tolerance [m]
     sampling_spacing: float = 1.0       #: longest distance sharing one patch solution [m]
+    until: str = "mileage"              #: 'mileage' | 'reprofile'
+    max_mileage: float | None = None    #: cap of an until = 'reprofile' run [m] (None otherwise)
+    max_steps: int = 2000               #: most wear steps [-]
+    step_control: str = "fixed"         #: 'fixed' | 'adaptive'
+    step_max: float = DEFAULT_STEP_MAX_MM * 1e-3            #: largest adaptive step [m]
+    step_growth: float = DEFAULT_STEP_GROWTH                #: adaptive growth factor [-]
+    step_change_tolerance: float = DEFAULT_STEP_CHANGE_TOLERANCE  #: adaptive tolerance [-]
+    limits: "LimitsCase" = field(default_factory=lambda: LimitsCase())  #: the EN 15313 limits (SI)
+
+
+@dataclass(frozen=True)
+class LimitsCase:
+    """EN 15313 limits of the 920 mm wheel, **assumed values [A]** (:class:`LimitsSection`), SI."""
+
+    sh_max: float = 0.036       #: [m]
+    sd_min: float = 0.022       #: [m]
+    sd_max: float = 0.033       #: [m]
+    qr_min: float = 0.0065      #: [m]
+    stop_on: tuple = LIMIT_NAMES  #: the limits that stop an until = 'reprofile' run
+
+
+@dataclass(frozen=True)
+class TrafficCase:
+    """The traffic cycle: ``legs`` ((direction, load), …) along the line file's chainage. Always
+    set: from [traffic], from wear.round_trip ((line.direction, load), (the other, load)), or the
+    one leg (line.direction, vehicle.load)."""
+
+    legs: tuple
+    from_table: bool = False    #: given in [traffic] (else derived)
 
 
 @dataclass(frozen=True)
@@ -757,6 +996,8 @@ class OutputCase:
     sample_every: float         #: contact-sample spacing along the track [m]
     thin_samples: int           #: keep every n-th sample of the last iteration
     figures: bool               #: write figures
+    profiles_at: tuple = ()     #: mileages [m] at which the worn profiles are kept and drawn
+    checkpoint: bool = True     #: keep a checkpoint after every wear step but the last
 
 
 @dataclass(frozen=True)
@@ -779,6 +1020,7 @@ class Case:
     wear: WearCase
     solver: SolverCase
     output: OutputCase
+    traffic: TrafficCase
     raw: CaseFile = field(repr=False, compare=False, hash=False)
     base_dir: str = field(default="", repr=False, compare=False)
 
@@ -825,12 +1067,23 @@ class Case:
                           trips=we.trips, round_trip=we.round_trip, sampling=we.sampling,
                           sampling_tolerance=we.sampling_tolerance,
                           sampling_y_tolerance=we.sampling_y_tolerance_mm * 1e-3,
-                          sampling_spacing=we.sampling_spacing_m),
+                          sampling_spacing=we.sampling_spacing_m, until=we.until,
+                          max_mileage=(None if we.until != "reprofile" else
+                                       (we.max_mileage_km or DEFAULT_MAX_MILEAGE_KM) * 1e3),
+                          max_steps=we.max_steps, step_control=we.step_control,
+                          step_max=(we.step_max_mm or DEFAULT_STEP_MAX_MM) * 1e-3,
+                          step_growth=we.step_growth or DEFAULT_STEP_GROWTH,
+                          step_change_tolerance=we.step_change_tolerance or DEFAULT_STEP_CHANGE_TOLERANCE,
+                          limits=LimitsCase(sh_max=we.limits.sh_max_mm / 1e3, sd_min=we.limits.sd_min_mm / 1e3,
+                                            sd_max=we.limits.sd_max_mm / 1e3, qr_min=we.limits.qr_min_mm / 1e3,
+                                            stop_on=tuple(we.limits.stop_on))),
             solver=SolverCase(step=so.step_s, spectral_radius=so.spectral_radius, step_halvings=so.step_halvings,
                               long_step=so.long_step_s, long_step_min_radius=so.long_step_min_radius_m,
                               lift_limit=so.lift_limit_mm * 1e-3),
             output=OutputCase(folder=Path(o.folder), sample_every=o.sample_every_m,
-                              thin_samples=o.thin_samples, figures=o.figures),
+                              thin_samples=o.thin_samples, figures=o.figures,
+                              profiles_at=tuple(km * 1e3 for km in o.profiles_at_km), checkpoint=o.checkpoint),
+            traffic=_traffic_case(raw),
             raw=raw,
             base_dir=str(base_dir),
         )
@@ -882,8 +1135,18 @@ class Case:
         lines = [f"# railwear case '{self.name}' (from {self.source}); file units, absolute paths",
                  "# output.folder is relative to the current directory at run time"]
         for table in CaseFile.model_fields:
-            _emit_table(lines, table, data.get(table, {}))
+            if table in data:           # an optional table not given ([traffic]) is not echoed
+                _emit_table(lines, table, data[table])
         return "\n".join(lines) + "\n"
+
+
+def _traffic_case(raw: CaseFile) -> TrafficCase:
+    if raw.traffic is not None:
+        return TrafficCase(tuple((leg.direction, leg.load) for leg in raw.traffic.legs), from_table=True)
+    d, load = raw.line.direction, raw.vehicle.load
+    if raw.wear.round_trip:
+        return TrafficCase(((d, load), ("reverse" if d == "forward" else "forward", load)))
+    return TrafficCase(((d, load),))
 
 
 # =============================================================================================
@@ -894,6 +1157,20 @@ def load_case(path) -> Case:
     path = Path(path)
     text = read_toml_text(path, "case", ConfigError, MAX_CASE_BYTES)
     return parse_case(text, source=str(path), base_dir=path.resolve().parent)
+
+
+def same_case(stored_toml: str, case: Case) -> bool:
+    """Whether the case echo ``stored_toml`` (a result file's ``case_toml``) describes ``case``:
+    the same text, or the same values once read with this railwear's schema (an echo written
+    before a key was added to the schema reads that key's default, so a result of an unchanged
+    case is not taken for stale). The names are not compared (a sweep renames its runs)."""
+    if stored_toml == case.to_toml():
+        return True
+    try:
+        stored = parse_case(stored_toml, source=case.source, base_dir=case.base_dir or None)
+    except (ConfigError, ValueError, TypeError):
+        return False
+    return dataclasses.replace(stored, name=case.name, source=case.source) == case
 
 
 def parse_case(text: str, source: str = "<string>", base_dir=None) -> Case:
@@ -912,7 +1189,8 @@ def _validate(data: dict, source: str, base_dir: Path, overridden: set[str] = fr
         raw = CaseFile.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as exc:
         key, reason = first_error(exc, CaseFile)
-        if overridden and any(key == p or key.startswith(p + ".") or p.startswith(key + ".")
+        if overridden and any(key == p or key.startswith(p + ".") or key.startswith(p + "[")
+                              or p.startswith(key + ".")
                               for p in overridden):
             reason += " (override)"
         raise ConfigError(source, key, reason) from None
@@ -953,6 +1231,8 @@ def _toml_value(value) -> str:
         return json.dumps(value, ensure_ascii=False)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):         # an inline table (the legs of [traffic])
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + "}"
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
 
 

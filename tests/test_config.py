@@ -1,6 +1,7 @@
 """Case-file schema (cases/config.py): one-line ConfigErrors, SI conversion, overrides, TOML echo."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pickle
@@ -210,6 +211,23 @@ BAD = [
     ("wear.trips", 2.0, "wear.trips", "integer"),
     ("wear.round_trip", "yes", "wear.round_trip", "boolean"),
     ("wear.step", 0.01, "wear.step", "did you mean 'step_mm'"),
+    # [wear] long-term keys (issue 19)
+    ("wear.until", "limit", "wear.until", "'mileage' or 'reprofile'"),
+    ("wear.max_mileage_km", 1000.0, "wear.max_mileage_km", "only used with until = 'reprofile'"),
+    ("wear.max_steps", 0, "wear.max_steps", "1"),
+    ("wear.step_control", "auto", "wear.step_control", "'fixed' or 'adaptive'"),
+    ("wear.step_max_mm", 0.05, "wear.step_max_mm", "only used with step_control = 'adaptive'"),
+    ("wear.step_growth", 1.5, "wear.step_growth", "only used with step_control = 'adaptive'"),
+    ("wear.limits.sh_max_mm", 0.0, "wear.limits.sh_max_mm", "greater than 0"),
+    ("wear.limits.sd_min_mm", -22.0, "wear.limits.sd_min_mm", "greater than 0"),
+    ("wear.limits.sd_max_mm", 0.0, "wear.limits.sd_max_mm", "greater than 0"),
+    ("wear.limits.qr_min_mm", 0.0, "wear.limits.qr_min_mm", "greater than 0"),
+    ("wear.limits.qr_min_mm", "6.5", "wear.limits.qr_min_mm", "number"),
+    ("wear.limits.sd_min_mm", 33.0, "wear.limits.sd_min_mm", "must be < sd_max_mm"),
+    ("wear.limits.stop_on", ["Sd"], "wear.limits.stop_on[0]", "'Sh_max', 'Sd_min', 'Sd_max' or 'qR_min'"),
+    ("wear.limits.stop_on", [], "wear.limits.stop_on", "at least 1"),
+    ("wear.limits.stop_on", ["qR_min", "qR_min"], "wear.limits.stop_on[1]", "listed twice"),
+    ("wear.limits.sh_max", 36.0, "wear.limits.sh_max", "did you mean 'sh_max_mm'"),
     # [solver]
     ("solver.step_s", 1e-5, "solver.step_s", "0.0001"),
     ("solver.step_s", 0.02, "solver.step_s", "0.01"),
@@ -229,6 +247,13 @@ BAD = [
     ("output.thin_samples", 2.5, "output.thin_samples", "integer"),
     ("output.figures", "yes", "output.figures", "boolean"),
     ("output.format", "csv", "output.format", "unknown key"),
+    ("output.profiles_at_km", [10000.0, 5000.0], "output.profiles_at_km[1]", "must increase"),
+    ("output.profiles_at_km", [0.0], "output.profiles_at_km[0]", "> 0"),
+    ("output.checkpoint", "yes", "output.checkpoint", "boolean"),
+    # [traffic]
+    ("traffic.legs", [], "traffic.legs", "at least 1"),
+    ("traffic.legs", "reverse", "traffic.legs", "array"),
+    ("traffic.stretch_km", [0.0, 1.0], "traffic.legs", "required key is missing"),
     # top level
     ("vehicles", {"load": "tare"}, "vehicles", "did you mean 'vehicle'"),
     ("name", "x", "name", "unknown key"),
@@ -309,7 +334,22 @@ def test_cli_style_line():
 # every field is documented
 # ---------------------------------------------------------------------------------------------
 def _section_models():
-    return [f.annotation for f in CaseFile.model_fields.values()]
+    """Every table model of the schema: the sections ([traffic] is optional) and the models nested
+    in them ([wear.limits], the legs of [traffic])."""
+    from pydantic import BaseModel
+
+    def models(ann):
+        for a in (ann, *getattr(ann, "__args__", ())):
+            if isinstance(a, type) and issubclass(a, BaseModel):
+                yield a
+
+    out, todo = [], [m for f in CaseFile.model_fields.values() for m in models(f.annotation)]
+    while todo:
+        m = todo.pop(0)
+        if m not in out:
+            out.append(m)
+            todo += [n for f in m.model_fields.values() for n in models(f.annotation)]
+    return out
 
 
 def test_every_field_documented():
@@ -592,3 +632,96 @@ def test_contact_method_maps_to_wear_settings():
     m, b = wear_method("fastsim-parabolic")
     st = WearSettings(method=m, bound=b)
     assert (st.method, st.bound) == ("fastsim", "parabolic")
+
+
+def test_same_case_reads_an_echo_written_before_keys_were_added(folder):
+    """A result file's echo from before issue 19 (no until, limits, step control, profiles_at …)
+    still describes the same case: a sweep does not take its complete runs for stale."""
+    from railwear.cases.config import same_case
+
+    c = parse(BASE, folder)
+    new_keys = ("until", "max_steps", "step_control", "profiles_at_km", "checkpoint")
+    old, skip = [], False
+    for line in c.to_toml().splitlines():
+        if line.startswith("["):
+            skip = line == "[wear.limits]"
+        if skip or line.split(" = ")[0] in new_keys:
+            continue
+        old.append(line)
+    old = "\n".join(old) + "\n"
+    assert old != c.to_toml() and "[wear.limits]" not in old
+    assert same_case(old, c)
+    assert same_case(old, dataclasses.replace(c, name="sweep_001"))          # runs are renamed
+    assert not same_case(old, c.with_overrides({"vehicle.k_outer_kN_per_m": 300}))
+    assert not same_case(old, c.with_overrides({"wear.limits.sd_min_mm": 25.0}))
+    assert not same_case("not toml [", c)
+
+
+# ---------------------------------------------------------------------------------------------
+# [traffic] legs and the long-term keys (issue 19)
+# ---------------------------------------------------------------------------------------------
+LEGS_CASE = """
+[vehicle]
+load = "laden"
+[line]
+file = "../lines/line.csv"
+{line}
+[wear]
+{wear}
+[traffic]
+legs = [{legs}]
+"""
+LIMESTONE = '{direction = "reverse", load = "laden"}, {direction = "forward", load = "tare"}'
+
+
+def _legs(folder, legs=LIMESTONE, wear="", line=""):
+    path = folder / "c.toml"
+    path.write_text(LEGS_CASE.format(legs=legs, wear=wear, line=line), encoding="utf-8")
+    return load_case(path)
+
+
+def test_traffic_legs_give_the_cycle_and_survive_the_echo(folder):
+    c = _legs(folder, wear='until = "reprofile"\nstep_control = "adaptive"')
+    assert c.traffic.legs == (("reverse", "laden"), ("forward", "tare")) and c.traffic.from_table
+    assert c.wear.until == "reprofile" and c.wear.max_mileage == pytest.approx(3e8)
+    assert c.wear.step_control == "adaptive" and c.wear.step_max == pytest.approx(5e-5)
+    assert c.wear.limits.sd_min == pytest.approx(0.022) and c.wear.limits.stop_on == (
+        "Sh_max", "Sd_min", "Sd_max", "qR_min")
+    back = parse_case(c.to_toml(), source=c.source)
+    assert back == c and back.to_toml() == c.to_toml()
+    assert 'legs = [{direction = "reverse", load = "laden"}, {direction = "forward", load = "tare"}]' \
+        in c.to_toml()
+    # a sweep override of the legs
+    d = c.with_overrides({"traffic.legs": [{"direction": "forward", "load": "tare"}]})
+    assert d.traffic.legs == (("forward", "tare"),)
+
+
+def test_without_traffic_the_cycle_is_one_leg_or_the_round_trip(folder):
+    c = parse(with_key(BASE, "line.direction", "reverse"), folder)
+    assert c.traffic.legs == (("reverse", "laden"),) and not c.traffic.from_table
+    assert "[traffic]" not in c.to_toml()
+    c = parse(with_key(BASE, "wear.round_trip", True), folder)
+    assert c.traffic.legs == (("forward", "laden"), ("reverse", "laden"))
+
+
+@pytest.mark.parametrize("legs, wear, line, key, reason", [
+    ('{direction = "reverse", load = "full"}', "", "", "traffic.legs[0].load", "must be 'tare' or 'laden', got 'full'"),
+    (LIMESTONE.replace('"forward"', '"back"'), "", "", "traffic.legs[1].direction",
+     "must be 'forward' or 'reverse', got 'back'"),
+    ('{direction = "reverse"}', "", "", "traffic.legs[0].load", "required key is missing"),
+    ('{direction = "reverse", load = "tare", speed = 3}', "", "", "traffic.legs[0].speed", "unknown key"),
+    ('"reverse"', "", "", "traffic.legs[0]", "must be a table"),
+    (LIMESTONE, "round_trip = true", "", "wear.round_trip", "give either wear.round_trip or [traffic] legs"),
+    (LIMESTONE, "", 'direction = "reverse"', "line.direction", "leave line.direction at 'forward'"),
+    (LIMESTONE, 'until = "reprofile"\ntrips = 3', "", "wear.trips", "cap it with max_mileage_km"),
+    (LIMESTONE, 'until = "reprofile"\nmileage_km = 100.0', "", "wear.mileage_km", "cap it with max_mileage_km"),
+    (LIMESTONE, 'until = "reprofile"\nmax_mileage_km = 0.0', "", "wear.max_mileage_km", "greater than 0"),
+    (LIMESTONE, 'step_control = "adaptive"\nstep_max_mm = 0.005', "", "wear.step_max_mm", ">= step_mm"),
+    (LIMESTONE, 'step_control = "adaptive"\nstep_growth = 1.0', "", "wear.step_growth", "greater than 1"),
+    (LIMESTONE, 'step_control = "adaptive"\nstep_change_tolerance = 0.0', "", "wear.step_change_tolerance",
+     "greater than 0"),
+])
+def test_bad_legs_and_long_term_keys_one_line(folder, legs, wear, line, key, reason):
+    with pytest.raises(ConfigError) as ei:
+        _legs(folder, legs, wear, line)
+    assert reason in assert_one_line(ei.value, folder / "c.toml", key)

@@ -122,11 +122,13 @@ def run_checks_of(case, checks: dict, out_dir, name: str) -> tuple[dict, str]:
     return {"critical_speed_kmh": float(crit) if crit is not None else math.nan}, reason
 
 
-def _read_checks(path: Path, case_toml: str, checks: dict) -> dict | None:
+def _read_checks(path: Path, case, checks: dict) -> dict | None:
     """The check outputs stored in ``path`` if they belong to this case and these settings."""
+    from railwear.cases.config import same_case
+
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-        if doc.get("case_toml") != case_toml or doc.get("checks") != checks:
+        if doc.get("checks") != checks or not same_case(str(doc.get("case_toml")), case):
             return None
         crit = doc["stability"].get("critical_speed_kmh")
     except (OSError, ValueError, KeyError, AttributeError):
@@ -191,6 +193,7 @@ def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
     """The record of an existing complete result file of this run, or None (missing, failed,
     unreadable, or stale: the stored case differs from this run's case)."""
     from railwear import hdf5 as rh5
+    from railwear.cases.config import same_case
     from railwear.cases.results import read_summary
 
     path = sweep.folder_abs() / f"{spec.name}.h5"
@@ -202,15 +205,15 @@ def _complete_result(spec: RunSpec, sweep: Sweep) -> dict | None:
                 return None
             stored = f["case_toml"][()] if "case_toml" in f else b""
         stored = stored.decode() if isinstance(stored, bytes) else str(stored)
-        expected = build_run_case(sweep.base_case, spec.overrides, spec.name).to_toml()
-        if stored != expected:
+        case = build_run_case(sweep.base_case, spec.overrides, spec.name)
+        if not same_case(stored, case):      # stale: the sweep file changed the run's values
             return None
         summary = read_summary(path)
     except (OSError, KeyError, ValueError):
         return None
     outputs = _outputs_of(summary, sweep.outputs)
     if sweep.checks:
-        checked = _read_checks(checks_path(sweep.folder_abs(), spec.name), expected, sweep.checks)
+        checked = _read_checks(checks_path(sweep.folder_abs(), spec.name), case, sweep.checks)
         if checked is None:
             return None
         outputs.update(checked)
