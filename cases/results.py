@@ -17,6 +17,26 @@ dimension scales). Layout (format_version 1, SI, units as ``unit`` attributes)::
                flange (iteration, wheel, flange_measure) [m]; direction (iteration) str;
                simulated_distance_m, step_distance_m, mileage_m, wall_time_s (iteration)
     summary/wear_area_m2 (wheel) [m²], depth (wheel, y) total [m], final_dr (wheel, y) [m]
+
+    long-term wear (issue 19; absent in files of earlier versions):
+    /                    attrs: stop_reason ("mileage" | "limit" | "max_steps"), until
+                         ("mileage" | "reprofile"), mileage_target_m (target or cap),
+                         step_control, resumed_from_step (0: not resumed)
+    legs (leg)           scale: the traffic cycle's legs ("reverse laden", …)
+    depth_point (2,)     scale: rolling_circle flange (wear.measures)
+    wheelset (4,)        scale: 1 … 4
+    limit (4,)           scale: Sh_max Sd_min Sd_max qR_min (wear.limits)
+    initial/conicity (wheelset) [-]
+    iterations/load (iteration) str; delta_d_m (iteration) [m] the peak depth applied;
+               change (iteration) [-] the wear-rate distribution's change (NaN at step 1);
+               leg_distance_m (iteration, legs) [m]; depth_at (iteration, wheel, depth_point) [m]
+               wear depth normal to the new profile at the rolling circle and the Sd point;
+               conicity (iteration, wheelset) [-] EN 15302 at 3 mm
+    limits/value_m (limit) [m]; mileage_m (wheel, limit) [m] when each wheel reached each
+               limit, interpolated between steps (NaN: not reached); stop_on (str); attrs
+               source, first_mileage_m (NaN: none), first_wheel, first_limit ("" : none)
+    output_profiles/mileage_m, iteration (k): the [output] profiles_at_km reached, and the
+               iteration whose profiles (iterations/dr) they are
     samples/             the contact samples of the last iteration, thinned (wear.samples
                          layout; time (sample) is a scale, wheel and samples/patch attached)
     history/             failed runs only: the dynamics of the failed iteration up to the
@@ -33,6 +53,7 @@ result. Read it with :func:`railwear.open_result`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,11 +76,13 @@ def _versions() -> dict:
 
 def write_result(path, *, case_name: str, case_toml: str, status: str, reason: str = "", loop=None,
                  stretch=(0.0, 0.0), seed: int = 0, wall_time: float = 0.0, thin: int = 10,
-                 history=None, samples_thinned: bool = False, retried=()) -> Path:
+                 history=None, samples_thinned: bool = False, retried=(), longterm: dict | None = None) -> Path:
     """Write the result file atomically; ``loop`` is a :class:`wear.loop.LoopResult` (complete or
     the partial one of a failed run) or None; ``history`` the :class:`wagon_model.model.RunResult`
     of a failed iteration up to the failure (``err.result``) or None; ``retried`` one line per
-    dynamics pass that failed and was run again at half the step (``retried_passes``)."""
+    dynamics pass that failed and was run again at half the step (``retried_passes``);
+    ``longterm`` the run's ``until``, ``mileage_target_m``, ``step_control`` and
+    ``profiles_at_m`` (the mileages asked for)."""
     path = Path(path)
     with atomic_output(path) as tmp:
         with rh5.create(tmp, "run") as f:
@@ -76,8 +99,15 @@ def write_result(path, *, case_name: str, case_toml: str, status: str, reason: s
             f.create_dataset("retried_passes", data=np.array(list(retried), dtype=object), dtype=rh5.STR)
             wheel = rh5.scale(f, "wheel", WHEEL_NAMES)
             fm = rh5.scale(f, "flange_measure", FLANGE_MEASURES)
+            lt = longterm or {}
+            f.attrs["until"] = str(lt.get("until", "mileage"))
+            f.attrs["mileage_target_m"] = float(lt.get("mileage_target_m", np.nan))
+            f.attrs["step_control"] = str(lt.get("step_control", "fixed"))
+            f.attrs["stop_reason"] = str(getattr(loop, "stop_reason", "") or "") if loop is not None else ""
+            f.attrs["resumed_from_step"] = int(getattr(loop, "resumed_from", 0)) if loop is not None else 0
             if loop is not None:
                 _write_loop(f, loop, wheel, fm, thin, samples_thinned)
+                _write_longterm(f, loop, wheel, lt.get("profiles_at_m", ()))
             if history is not None:
                 _write_history(f.create_group("history"), history, wheel,
                                len(loop.iterations) if loop is not None else 0)
@@ -121,6 +151,57 @@ def _write_loop(f, loop, wheel, fm, thin: int, samples_thinned: bool = False) ->
         gs.attrs["thin"] = int(max(thin, 1))
         gs.attrs["iteration"] = k
         _attach_sample_scales(gs, wheel)
+
+
+def _write_longterm(f, loop, wheel, profiles_at=()) -> None:
+    """The long-term datasets of the layout (module doc): legs, measures per step, limits."""
+    from railwear.wear.limits import LIMIT_NAMES, first_limit
+    from railwear.wear.measures import DEPTH_POINTS
+
+    its = loop.iterations
+    gi, gin = f["iterations"], f["initial"]
+    it = gi["iteration"]
+    k = len(its)
+    legs = rh5.scale(f, "legs", [leg.label for leg in loop.legs] or ["forward"])
+    dp = rh5.scale(f, "depth_point", DEPTH_POINTS)
+    ws = rh5.scale(f, "wheelset", np.arange(1, 5, dtype=np.int64))
+    lim = rh5.scale(f, "limit", LIMIT_NAMES)
+    rh5.dataset(gin, "conicity", np.asarray(loop.initial_conicity, float), (ws,), unit="1")
+    d = gi.create_dataset("load", data=np.asarray([i.load for i in its], dtype=object), dtype=rh5.STR)
+    rh5.attach(d, it)
+    rh5.dataset(gi, "delta_d_m", np.asarray([i.delta_d for i in its], float), (it,), unit="m")
+    rh5.dataset(gi, "change", np.asarray([i.change for i in its], float), (it,), unit="1")
+    n_legs = legs.shape[0]
+
+    def stack(name, shape):
+        rows = [np.asarray(getattr(i, name), float) for i in its]
+        return np.stack(rows) if rows and all(r.shape == shape for r in rows) else np.full((k, *shape), np.nan)
+
+    rh5.dataset(gi, "leg_distance_m", stack("leg_distance", (n_legs,)), (it, legs), unit="m")
+    rh5.dataset(gi, "depth_at", stack("depth_at", (8, 2)), (it, wheel, dp), unit="m")
+    rh5.dataset(gi, "conicity", stack("conicity", (4,)), (it, ws), unit="1")
+    g = f.create_group("limits")
+    L = loop.limits
+    rh5.dataset(g, "value_m", np.array([L.sh_max, L.sd_min, L.sd_max, L.qr_min]), (lim,), unit="m")
+    cross = loop.limit_crossings()
+    rh5.dataset(g, "mileage_m", cross, (wheel, lim), unit="m",
+                method="linear interpolation between the step mileages around the crossing")
+    g.create_dataset("stop_on", data=np.asarray(list(loop.stop_on), dtype=object), dtype=rh5.STR)
+    g.attrs["source"] = str(L.assumption)
+    first = first_limit(cross, loop.stop_on)
+    g.attrs["first_mileage_m"] = first.mileage if first else np.nan
+    g.attrs["first_wheel"] = WHEEL_NAMES[first.wheel] if first else ""
+    g.attrs["first_limit"] = first.limit if first else ""
+    mileage = np.array([i.mileage for i in its])
+    at, at_it = [], []
+    for m in profiles_at:
+        j = np.nonzero(np.abs(mileage - m) <= 1e-6 * max(m, 1.0))[0]
+        if j.size:
+            at.append(float(m))
+            at_it.append(int(j[0]) + 1)
+    go = f.create_group("output_profiles")
+    go.create_dataset("mileage_m", data=np.asarray(at, float)).attrs["unit"] = "m"
+    go.create_dataset("iteration", data=np.asarray(at_it, dtype=np.int64))
 
 
 def _attach_sample_scales(gs, wheel) -> None:
@@ -193,21 +274,66 @@ class ResultSummary:
     figures: list = field(default_factory=list)
     #: dynamics passes run again at half the step after a failure (Metadata.retried_passes)
     retried_passes: list = field(default_factory=list)
+    #: long-term wear (issue 19): why the loop stopped, the stop criterion, the first EN 15313
+    #: limit of the wheels (mileage [km], NaN when none was reached; limit name; wheel), the
+    #: mileage each limit was reached by the first wheel [km] (NaN: not reached), the cap [km]
+    stop_reason: str = ""
+    until: str = "mileage"
+    reprofile_km: float = math.nan
+    first_limit: str = ""
+    first_limit_wheel: str = ""
+    limit_km: dict = field(default_factory=dict)
+    cap_km: float = math.nan
+
+    def add_longterm(self, loop, until: str = "mileage", cap_km: float = math.nan) -> None:
+        """Fill the long-term fields from a :class:`wear.loop.LoopResult` (None: nothing)."""
+        from railwear.wear.limits import LIMIT_NAMES, first_limit
+
+        self.until, self.cap_km = until, float(cap_km)
+        if loop is None:
+            return
+        self.stop_reason = loop.stop_reason or ""
+        cross = loop.limit_crossings()
+        self._set_limits(cross, first_limit(cross, loop.stop_on), LIMIT_NAMES)
+
+    def _set_limits(self, cross, first, names) -> None:
+        with np.errstate(all="ignore"):
+            self.limit_km = {n: (float(np.nanmin(cross[:, j])) / 1e3 if np.isfinite(cross[:, j]).any() else math.nan)
+                             for j, n in enumerate(names)}
+        if first is not None:
+            self.reprofile_km = first.mileage / 1e3
+            self.first_limit, self.first_limit_wheel = first.limit, WHEEL_NAMES[first.wheel]
 
     def as_dict(self) -> dict:
+        def num(v):
+            return None if v is None or not math.isfinite(v) else float(v)
+
         return {"status": self.status, "reason": self.reason, "case": self.case_name,
                 "total_wear_area_mm2": self.total_wear_area_mm2, "wear_area_mm2": self.wear_area_mm2,
                 "mileage_km": self.mileage_km, "wall_time_s": self.wall_time_s,
                 "result_file": self.result_file, "iterations": self.n_iterations, "figures": self.figures,
-                "retried_passes": self.retried_passes}
+                "retried_passes": self.retried_passes, "stop_reason": self.stop_reason, "until": self.until,
+                "reprofile_km": num(self.reprofile_km), "first_limit": self.first_limit or None,
+                "first_limit_wheel": self.first_limit_wheel or None,
+                "limit_km": {k: num(v) for k, v in self.limit_km.items()}}
 
     def lines(self) -> list[str]:
         out = [f"case {self.case_name}: {self.status}" + (f" ({self.reason})" if self.reason else ""),
                f"  mileage {self.mileage_km:.3f} km in {self.n_iterations} wear iteration(s), "
-               f"wall time {self.wall_time_s:.1f} s"]
+               f"wall time {self.wall_time_s:.1f} s"
+               + {"limit": ", stopped at the first EN 15313 limit",
+                  "max_steps": ", STOPPED at max_steps (before its target)"}.get(self.stop_reason, "")]
         if self.wear_area_mm2:
             out.append("  wear area [mm²]  " + "  ".join(f"{k} {v:.4f}" for k, v in self.wear_area_mm2.items()))
             out.append(f"  total wear area {self.total_wear_area_mm2:.4f} mm² (8 wheels)")
+        if math.isfinite(self.reprofile_km):
+            out.append(f"  first EN 15313 limit [A]: {self.first_limit} on wheel {self.first_limit_wheel} at "
+                       f"{self.reprofile_km:.1f} km (interpolated between wear steps)")
+        elif self.until == "reprofile" and self.status == "complete":
+            out.append(f"  no EN 15313 limit reached within {self.mileage_km:.1f} km")
+        reached = {k: v for k, v in self.limit_km.items() if math.isfinite(v)}
+        if len(reached) > 1:
+            out.append("  limits reached [km]  " + "  ".join(f"{k} {v:.1f}" for k, v in reached.items()))
         for line in self.retried_passes:
             out.append(f"  retried at half the step: {line}")
         out.append(f"  result: {self.result_file}")
@@ -229,7 +355,19 @@ def read_summary(path) -> ResultSummary:
             areas = {n: float(v) for n, v in zip(rh5.strings(f["wheel"]), a)}
             total = float(a.sum())
         retried = rh5.strings(f["retried_passes"]) if "retried_passes" in f else []
-        return ResultSummary(str(f.attrs.get("status", "?")), str(f.attrs.get("reason", "")),
-                             str(f.attrs.get("case_name", "?")), total, areas,
-                             float(f.attrs.get("mileage_m", 0.0)) / 1e3, float(f.attrs.get("wall_time_s", 0.0)),
-                             str(path), n_it, retried_passes=list(retried))
+        s = ResultSummary(str(f.attrs.get("status", "?")), str(f.attrs.get("reason", "")),
+                          str(f.attrs.get("case_name", "?")), total, areas,
+                          float(f.attrs.get("mileage_m", 0.0)) / 1e3, float(f.attrs.get("wall_time_s", 0.0)),
+                          str(path), n_it, retried_passes=list(retried),
+                          stop_reason=str(f.attrs.get("stop_reason", "")), until=str(f.attrs.get("until", "mileage")),
+                          cap_km=float(f.attrs.get("mileage_target_m", np.nan)) / 1e3)
+        if "limits" in f:
+            from railwear.wear.limits import LimitReached
+
+            g = f["limits"]
+            names = rh5.strings(f["limit"])
+            fl = str(g.attrs.get("first_limit", ""))
+            first = (LimitReached(float(g.attrs["first_mileage_m"]), list(WHEEL_NAMES).index(str(g.attrs["first_wheel"])), fl)
+                     if fl else None)
+            s._set_limits(g["mileage_m"][()], first, names)
+        return s

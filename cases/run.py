@@ -9,6 +9,14 @@ Reverse running (the return trip of a shuttle that is not turned, paper §4.2): 
 backwards (:func:`wagon_model.route.build_route`) with the wagon leading with wheelset 4, its right
 wheels on the left; its samples are mapped back to the physical wheels
 (:func:`wear.samples.flip_reverse_pass`).
+
+Traffic cycles (issue 19): a wear step runs every leg of ``case.traffic.legs`` (direction along the
+line file's chainage, load state) with a wagon of the leg's load state, and the 8 profiles carry
+over from leg to leg and step to step. After every step but the last the loop's state goes to a
+checkpoint (:mod:`cases.checkpoint`) from which an interrupted run resumes; per step the result
+has Sh, Sd, qR, the wear depth at the rolling circle and the flange point, and the equivalent
+conicity of the four wheelsets (EN 15302 at ŷ = 3 mm, on the case's rail at 1:40 when it follows
+the line, and the nominal gauge).
 """
 from __future__ import annotations
 
@@ -70,7 +78,9 @@ def rail_source(case):
     return rail_profile(case)
 
 
-def wagon(case):
+def wagon(case, load: str | None = None):
+    """The case's :class:`wagon_model.parameters.SgnssWagon`, with the load state ``load`` (a
+    traffic leg's) or ``case.vehicle.load``."""
     from dataclasses import fields
 
     from railwear.wagon_model.parameters import CentrePivot, DiscreteTrack, PrimarySuspension, SgnssWagon, SideBearer
@@ -83,8 +93,33 @@ def wagon(case):
         extra.setdefault("track", DiscreteTrack())
     sb = SideBearer(**(case.vehicle.side_bearer_overrides or {}))
     cp = CentrePivot(**(case.vehicle.centre_pivot_overrides or {}))
-    return SgnssWagon(case.vehicle.load, primary=prim, side_bearer=sb, centre_pivot=cp,
+    return SgnssWagon(load or case.vehicle.load, primary=prim, side_bearer=sb, centre_pivot=cp,
                       wheel_rail_friction=case.contact.mu, **extra)
+
+
+def conicity_rail(case):
+    """The rail of the conicity over mileage: the case's rail, at 1:40 [P §2.1] when it follows
+    the line."""
+    return rail_profile(case, 1.0 / 40.0)
+
+
+def loop_settings(case, mileage: float):
+    """The :class:`wear.loop.LoopSettings` of a case whose cycle target (or cap) is ``mileage`` [m]."""
+    from railwear.wear.flange import FlangeLimits
+    from railwear.wear.loop import Leg, LoopSettings
+    from railwear.wear.step_control import StepControl
+
+    we = case.wear
+    lim = we.limits
+    control = (StepControl(delta_d_max=we.step_max, growth=we.step_growth, tolerance=we.step_change_tolerance)
+               if we.step_control == "adaptive" else None)
+    return LoopSettings(mileage=mileage, delta_d=we.step, window_fraction=we.smoothing_fraction,
+                        legs=tuple(Leg(d, load) for d, load in case.traffic.legs), max_iterations=we.max_steps,
+                        step_control=control,
+                        limits=FlangeLimits(sh_max=lim.sh_max, sd_min=lim.sd_min, sd_max=lim.sd_max,
+                                            qr_min=lim.qr_min),
+                        stop_at_limit=we.until == "reprofile", stop_on=tuple(lim.stop_on),
+                        stops=tuple(m for m in case.output.profiles_at if m < mileage))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -101,13 +136,15 @@ class PassProgress:
         self.done = 0.0                     # mileage after the last finished iteration [m]
         self.s_first, self.length, self._last = 0.0, 1.0, -math.inf
 
-    def start_pass(self, iteration: int, direction: str, s_first: float, s_last: float) -> None:
+    def start_pass(self, iteration: int, direction: str, s_first: float, s_last: float, leg: str = "") -> None:
+        """A pass starts: ``direction`` of the leg, ``leg`` the text shown for it (default the
+        direction; a cycle of several legs: e.g. "reverse laden 1/2")."""
         self.iteration, self.direction = iteration, direction
         self.s_first, self.length, self._last = s_first, max(s_last - s_first, 1e-9), -math.inf
         if self.bar is not None:
             it = f"it {iteration}" + (f"/{self.expected}" if self.expected else "")
             self.bar.reset(total=round(self.length / 1e3, 3))
-            self.bar.set_description_str(f"{self.name} {it} {direction}", refresh=False)
+            self.bar.set_description_str(f"{self.name} {it} {leg or direction}", refresh=False)
             self.bar.set_postfix_str(f"mileage {self.done / 1e3:.2f}/{self.mileage / 1e3:.2f} km", refresh=False)
             self.bar.refresh()
         self.update(s_first)
@@ -158,7 +195,7 @@ def _keep_range(keep: np.ndarray):
 
 
 def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=None,
-             progress=None, workers: int = 1, stretch_key: str = "stretch") -> ResultSummary:
+             progress=None, workers: int = 1, stretch_key: str = "stretch", resume: bool = True) -> ResultSummary:
     """Run a case; returns the summary. Writes ``<out>/<case>.h5`` (complete or failed) and, if
     enabled, the figures.
 
@@ -174,21 +211,29 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     (every 10 m; the bar, unless ``quiet``, shows the same). ``workers`` > 1 splits each dynamics
     pass into that many chunks run on forked worker processes (:mod:`wagon_model.chunks`: each
     chunk starts 100 m early, on straight track where there is one, and that lead-in is
-    discarded)."""
+    discarded). ``resume``: continue from the run's checkpoint (:mod:`cases.checkpoint`) when
+    there is one of this case, stretch and ``workers`` (else the run starts from the beginning);
+    False starts afresh."""
+    import logging
+
+    from railwear.cases.checkpoint import checkpoint_path, read_checkpoint, remove_checkpoint, write_checkpoint
+    from railwear.contact.conicity import table_conicity
     from railwear.contact.creep_law import creep_table
     from railwear.wagon_model.chunks import select_rows
     from railwear.wagon_model.errors import WagonModelError
     from railwear.wagon_model.irregularities import TrackIrregularities
-    from railwear.wagon_model.simulate import simulate_stretch
+    from railwear.wagon_model.simulate import contact_table, simulate_stretch
     from railwear.wear.accumulate import WearSettings
     from railwear.wear.depth import WearModel
     from railwear.wear.errors import WearError
-    from railwear.wear.loop import LoopSettings, wear_loop
+    from railwear.wear.loop import wear_loop
     from railwear.wear.samples import flip_reverse_pass
 
     from railwear._atomic import check_writable
     from railwear.cases.config import ConfigError
-    from railwear.errors import OutputError
+    from railwear.errors import OutputError, RailwearError
+
+    log = logging.getLogger("railwear.run")
 
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else Path(case.output.folder)
@@ -204,7 +249,9 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     stretch_len = route.s1 - route.s0
     profiles0 = wheel_profiles(case)
     rail = rail_source(case)
-    wg = wagon(case)
+    wagons = {load: wagon(case, load) for load in [case.vehicle.load, *(lg[1] for lg in case.traffic.legs)]}
+    wg = wagons[case.vehicle.load]
+    rail_c = conicity_rail(case)
     irr = None if case.track.irregularity == "none" else TrackIrregularities(case.track.irregularity, case.track.seed)
     # then the outputs, before the (long) simulation: a result that cannot be written is refused now
     check_writable(result_file, what="output file")
@@ -213,12 +260,14 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     except OSError as exc:
         raise OutputError(f"output folder {out}: {exc.strerror or exc}") from None
     creep_table(wg.poisson_ratio)
-    if case.wear.mileage is not None:
+    n_legs = len(case.traffic.legs)
+    if case.wear.until == "reprofile":
+        mileage = case.wear.max_mileage
+    elif case.wear.mileage is not None:
         mileage = case.wear.mileage
     else:
-        mileage = (case.wear.trips or 1) * stretch_len
-    settings = LoopSettings(mileage=mileage, delta_d=case.wear.step, window_fraction=case.wear.smoothing_fraction,
-                            round_trip=case.wear.round_trip)
+        mileage = (case.wear.trips or 1) * n_legs * stretch_len
+    settings = loop_settings(case, mileage)
     law = "usfd" if case.wear.law.startswith("usfd") else "archard"
     model = WearModel(law=law)
     if case.wear.law == "usfd-continuous":
@@ -237,21 +286,47 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| km {n:.2f}/{total:.2f} "
                               "[{elapsed}<{remaining}]{postfix}")
     pp = PassProgress(case.name, mileage, bar, progress)
-    state = {"iteration": 0, "thinned": None, "retried": []}
+    state = {"iteration": 0, "thinned": None, "retried": [], "leg": 0, "wall_before": 0.0}
     thin = case.output.thin_samples
+    cp_path = checkpoint_path(out, case.name)
+    resumed = None
+    if resume and case.output.checkpoint:
+        resumed, why = read_checkpoint(cp_path, case, span, workers)
+        if resumed is not None:
+            state["iteration"] = len(resumed.iterations)
+            state["retried"] = list(resumed.retried)
+            state["wall_before"] = resumed.wall_time_s
+            pp.done = resumed.iterations[-1].mileage
+            log.info("resuming %s from its checkpoint: step %d, %.1f km", case.name, len(resumed.iterations),
+                     pp.done / 1e3)
+        elif cp_path.exists():
+            log.warning("not resuming %s: %s; starting from the beginning", case.name, why)
+
+    def conicity(profiles):
+        out_c = np.full(4, np.nan)
+        for i in range(4):
+            try:
+                tab = contact_table(profiles[2 * i], rail_c, wheel_right=profiles[2 * i + 1], gauge=case.track.gauge,
+                                    flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius)
+                out_c[i] = table_conicity(tab)
+            except (RailwearError, ValueError):     # a worn pair without a table or a turning point
+                pass
+        return out_c
 
     def simulate(profiles, leg):
         direction = leg.direction
         fwd = direction == "forward"
-        if case.line.direction == "reverse":
-            fwd = not fwd
+        wg_leg = wagons[leg.load or case.vehicle.load]
+        i_leg = state["leg"] % n_legs
+        state["leg"] += 1
         track = route.forward if fwd else route.reverse
         speed = route.speed_forward if fwd else route.speed_reverse
         sim_profiles = list(profiles) if fwd else list(profiles)[::-1]
         # the pass as the bar shows it: the requested stretch (the lead-in counts as 0 km)
-        s_first = track["s"][0] + (route.lead_in if fwd else 0.0)
+        s_first = track["s"][0] + (route.lead_in if fwd else route.lead_out)
         s_last = track["s"][-1] - (0.0 if fwd else route.lead_in)
-        pp.start_pass(state["iteration"] + 1, direction, s_first, s_last)
+        pp.start_pass(state["iteration"] + 1, direction, s_first, s_last,
+                      leg=(f"{leg.label} {i_leg + 1}/{n_legs}" if n_legs > 1 else direction))
 
         def on_step(t, s):
             pp.update(s)
@@ -265,18 +340,20 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         if workers > 1:
             from railwear.wagon_model.chunks import simulate_stretch_chunked
 
-            runr = simulate_stretch_chunked(sim_profiles, rail, track, speed, wg, workers=workers, **kw)
+            runr = simulate_stretch_chunked(sim_profiles, rail, track, speed, wg_leg, workers=workers, **kw)
         else:
-            runr = simulate_stretch(sim_profiles, rail, track, speed, wg, **kw)
+            runr = simulate_stretch(sim_profiles, rail, track, speed, wg_leg, **kw)
         pp.update(s_last)
         for h, message, s_from, s_to, h_used in runr.retried:
-            state["retried"].append(f"iteration {state['iteration'] + 1} {direction}: {message} at "
+            state["retried"].append(f"iteration {state['iteration'] + 1} {leg.label}: {message} at "
                                     f"{h * 1e3:g} ms; s = {s_from:.0f}–{s_to:.0f} m ran again at {h_used * 1e3:g} ms")
         samples = runr.samples
         del runr            # the run's record: only the samples are kept (views of its fields)
         # the lead-in before the requested stretch does not count (one contiguous range of
         # samples: a slice, so no copy)
-        keep = samples["s"] >= (track["s"][0] + route.lead_in) if fwd else samples["s"] <= track["s"][-1] - route.lead_in
+        # (a reverse pass also drops its lead-in past the stretch's end)
+        keep = (samples["s"] >= (track["s"][0] + route.lead_in) if fwd else
+                (samples["s"] <= track["s"][-1] - route.lead_in) & (samples["s"] >= track["s"][0] + route.lead_out))
         sel = _keep_range(keep)
         samples = select_rows(samples, sel, keep.size)
         distance = float(np.sum(samples["speed"] * samples["dt"]))
@@ -292,12 +369,23 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         # are freed before the next pass (memory flat in the number of iterations)
         if res.last_samples is not None and thin > 1:
             res.last_samples = state["thinned"] = _thin_copy(res.last_samples, thin)
+        if case.output.checkpoint and not res.stop_reason:
+            # the state after this step (not after the last one: the result file follows), so
+            # that an interrupted run resumes here
+            try:
+                write_checkpoint(cp_path, case_name=case.name, case_toml=case.to_toml(), stretch=span,
+                                 workers=workers, loop=res, retried=state["retried"],
+                                 wall_time_s=state["wall_before"] + time.perf_counter() - t_start)
+            except OSError as exc:      # a full disk: the run goes on without a checkpoint
+                log.warning("cannot write the checkpoint %s (%s): an interruption now loses the steps "
+                            "since the last one", cp_path, exc.strerror or exc)
         if fail_after is not None and state["iteration"] >= fail_after:
             raise WearError("test", f"injected failure after iteration {state['iteration']}")
 
     status, reason, loop, history = "complete", "", None, None
     try:
-        loop = wear_loop(simulate, profiles0, settings, wsettings, on_iteration=on_iteration)
+        loop = wear_loop(simulate, profiles0, settings, wsettings, on_iteration=on_iteration, conicity=conicity,
+                         resume=None if resumed is None else resumed.resume())
     except (WagonModelError, WearError) as exc:
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
         loop = getattr(exc, "loop", None)
@@ -305,15 +393,21 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     finally:
         if bar is not None:
             bar.close()
-    wall = time.perf_counter() - t_start
+    wall = state["wall_before"] + time.perf_counter() - t_start
+    longterm = {"until": case.wear.until, "mileage_target_m": float(mileage),
+                "legs": [f"{d} {load}" for d, load in case.traffic.legs],
+                "profiles_at_m": [float(m) for m in case.output.profiles_at],
+                "step_control": case.wear.step_control}
     try:
         write_result(result_file, case_name=case.name, case_toml=case.to_toml(), status=status, reason=reason,
                      loop=loop, stretch=(route.s0, route.s1), seed=case.track.seed, wall_time=wall,
                      thin=thin, samples_thinned=loop is not None and loop.last_samples is state["thinned"],
-                     history=history, retried=state["retried"])
+                     history=history, retried=state["retried"], longterm=longterm)
     except OSError as exc:      # the folder went away or filled up during the run
         raise OutputError(f"output file {result_file}: cannot write the {status} run's result: "
                           f"{exc.strerror or ' '.join(str(exc).split())}") from None
+    if status == "complete":
+        remove_checkpoint(cp_path)
     areas = {}
     total = 0.0
     if loop is not None and loop.iterations:
@@ -323,6 +417,11 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     summary = ResultSummary(status, reason, case.name, total, areas, (loop.mileage if loop else 0.0) / 1e3, wall,
                             str(result_file), len(loop.iterations) if loop else 0,
                             retried_passes=list(state["retried"]))
+    summary.add_longterm(loop, until=case.wear.until, cap_km=mileage / 1e3)
+    if summary.stop_reason == "max_steps" and status == "complete":
+        log.warning("%s stopped after max_steps = %d wear steps at %.1f km, before its %s", case.name,
+                    case.wear.max_steps, summary.mileage_km,
+                    "first limit" if case.wear.until == "reprofile" else f"mileage of {mileage / 1e3:.1f} km")
     if case.output.figures and loop is not None and loop.iterations:
         summary.figures = plot_result(result_file, out, line=line)
     return summary
@@ -330,11 +429,15 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
 
 def plot_result(result_file, out_dir, line=None) -> list[str]:
     """Figures of a result file: wear depth of the 8 wheels (paper Fig. 10), original vs worn
-    profile of the most worn wheel (Fig. 14), and the line (Fig. 3) when ``line`` is given.
-    A foreign, newer or damaged file is a one-line :class:`railwear.hdf5.ResultFileError`."""
+    profile of the most worn wheel (Fig. 14), the EN 15313 measures, wear depths and conicity
+    over mileage (``<stem>_measures.png``, files with them), the profiles at the chosen mileages
+    (Fig. 14b, ``<stem>_profiles_at.png``, when ``[output] profiles_at_km`` were reached), and the
+    line (Fig. 3) when ``line`` is given. A foreign, newer or damaged file is a one-line
+    :class:`railwear.hdf5.ResultFileError`."""
     from railwear import hdf5 as rh5
     from railwear.contact.profiles import WheelProfile
-    from railwear.wear.report import plot_profiles, plot_wear_depth
+    from railwear.wear.flange import FlangeLimits
+    from railwear.wear.report import plot_measures, plot_profiles, plot_profiles_at, plot_wear_depth
 
     out_dir = Path(out_dir)
     stem = Path(result_file).stem
@@ -357,12 +460,38 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
         w = int(np.argmax(depth.max(axis=1)))
         original = WheelProfile(y, dr0[w], "original")
         worn = WheelProfile(y, dr1[w], f"worn {WHEEL_NAMES[w]}")
+        longterm = None
+        if "limits" in f:       # files of issue 19 on
+            it = f["iterations"]
+            mileage_k = np.concatenate([[0.0], it["mileage_m"][()]])
+            flange = np.concatenate([f["initial/flange"][()][None], it["flange"][()]])
+            depth_at = np.concatenate([np.zeros((1, *it["depth_at"].shape[1:])), it["depth_at"][()]])
+            con = np.concatenate([f["initial/conicity"][()][None], it["conicity"][()]])
+            v = f["limits/value_m"][()]
+            limits = FlangeLimits(sh_max=float(v[0]), sd_min=float(v[1]), sd_max=float(v[2]), qr_min=float(v[3]))
+            at_m = f["output_profiles/mileage_m"][()]
+            at_it = f["output_profiles/iteration"][()]
+            dr_k, depth_k = it["dr"], it["depth"]
+            worn_at = {float(m): dr_k[int(j) - 1] for m, j in zip(at_m, at_it)}
+            depth_at_m = {float(m): depth_k[:int(j)].sum(axis=0) for m, j in zip(at_m, at_it)}
+            longterm = (mileage_k, flange, depth_at, con, limits, worn_at, depth_at_m)
     p = out_dir / f"{stem}_wear_depth.png"
     plot_wear_depth(y, depth, p, title=f"{name}: wear depth after {mileage:.2f} km")
     files.append(str(p))
     p = out_dir / f"{stem}_profiles.png"
     plot_profiles(original, worn, p, title=f"{name}: wheel {WHEEL_NAMES[w]} after {mileage:.2f} km")
     files.append(str(p))
+    if longterm is not None:
+        mileage_k, flange, depth_at, con, limits, worn_at, depth_at_m = longterm
+        p = out_dir / f"{stem}_measures.png"
+        plot_measures(mileage_k, flange, depth_at, con, limits, p,
+                      title=f"{name}: EN 15313 measures over {mileage:.1f} km (limits [A])")
+        files.append(str(p))
+        if worn_at:
+            p = out_dir / f"{stem}_profiles_at.png"
+            plot_profiles_at(y, dr0, worn_at, depth_at_m, p, title=f"{name}: profiles at "
+                             + ", ".join(f"{m / 1e3:g}" for m in worn_at) + " km (mean of the 8 wheels)")
+            files.append(str(p))
     if line is not None:
         from railwear.cases.line import plot_line
         p = out_dir / f"{stem}_line.png"

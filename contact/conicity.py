@@ -110,6 +110,17 @@ def _half_integral(F, ymin, ymax, C, n_t=4000):
     return float(np.sum(integrand) * (np.pi / n_t))
 
 
+#: the amplitude at which the equivalent conicity is normally reported [m] (EN 15302, brief §2.3)
+REFERENCE_AMPLITUDE = 3.0e-3
+
+
+def table_conicity(table, amplitude: float = REFERENCE_AMPLITUDE) -> float:
+    """tanγe at ``amplitude`` [m] (default ŷ = 3 mm) of a wheelset's contact table
+    (:class:`contact.geometry.ContactTable`: Δr(y) of its touching points); NaN where the
+    amplitude's turning points leave the table."""
+    return float(equivalent_conicity(table.y, table.rolling_radius_difference(), [amplitude])[0])
+
+
 def equivalent_conicity(y, dr, amplitudes) -> np.ndarray:
     """EN 15302 equivalent conicity tanγe at each amplitude ŷ (same length unit as ``y``, ``dr``).
 

@@ -4,7 +4,7 @@ Every file written by railwear has these root attributes:
 
 * ``format = "railwear"`` — marks the file as ours (a reader refuses files without it);
 * ``format_version`` (int, :data:`FORMAT_VERSION`) — a reader refuses files newer than it reads;
-* ``kind`` — ``"run"`` | ``"sweep"`` | ``"check"``;
+* ``kind`` — ``"run"`` | ``"sweep"`` | ``"check"`` | ``"checkpoint"`` (a run's resumable state, :mod:`cases.checkpoint`);
 * ``created`` — UTC time, ISO 8601 (``2025-01-31T12:00:00+00:00``);
 * ``railwear_version`` — the version of the package that wrote it.
 
@@ -31,7 +31,7 @@ from railwear.errors import RailwearError
 FORMAT = "railwear"
 #: the layout version this railwear writes and the newest it reads
 FORMAT_VERSION = 1
-KINDS = ("run", "sweep", "check")
+KINDS = ("run", "sweep", "check", "checkpoint")
 WHEEL_NAMES = ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R")
 STR = h5py.string_dtype()
 

@@ -9,6 +9,10 @@ profiles after each wear iteration. Example::
     ax.plot(r.y * 1e3, r.wear.total_depth[r.wheel_index("1L")] * 1e6)   # µm over mm
     if r.history is not None:                                           # a failed run
         ax.plot(r.history.s, r.history.y_over_q[:, 0])
+    # long-term wear (issue 19): measures over mileage, limits, profiles at chosen mileages
+    ax.plot(r.profiles.mileage_m / 1e3, r.profiles.sd[:, r.wheel_index("1L")] * 1e3)
+    r.limits.first_limit, r.limits.first_mileage_m       # the first EN 15313 limit reached
+    r.profiles_at[5000e3]                                # (8, n) dr at 5 000 km
 
 :meth:`Result.to_xarray` / :meth:`History.to_xarray` give labelled ``xarray.Dataset`` s when the
 optional extra ``railwear[xarray]`` is installed.
@@ -23,7 +27,7 @@ import numpy as np
 from railwear import hdf5 as rh5
 from railwear.hdf5 import ResultFileError
 
-__all__ = ["open_result", "Result", "Metadata", "Profiles", "Wear", "History", "ResultFileError"]
+__all__ = ["open_result", "Result", "Metadata", "Profiles", "Wear", "History", "Limits", "ResultFileError"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,16 @@ class Metadata:
     numpy_version: str = ""
     #: dynamics passes that failed (derailed, solver) and ran again at half the step, one line each
     retried_passes: tuple = ()
+    #: long-term wear (issue 19; defaults for older files): why the loop stopped ("mileage" |
+    #: "limit" | "max_steps", "" for older files or a run failed before), the stop criterion
+    #: ("mileage" | "reprofile"), the target or cap [m], the depth step control, the traffic
+    #: cycle's legs, the steps taken from a checkpoint (0: not resumed)
+    stop_reason: str = ""
+    until: str = "mileage"
+    mileage_target_m: float = float("nan")
+    step_control: str = "fixed"
+    legs: tuple = ()
+    resumed_from_step: int = 0
 
 
 @dataclass(frozen=True)
@@ -56,6 +70,13 @@ class Profiles:
     iteration: np.ndarray   #: (k+1,) 0 … k
     dr: np.ndarray          #: (k+1, 8, n) radius offset r(y) − r0 [m]
     flange: np.ndarray      #: (k+1, 8, 3) EN 15313 Sh, Sd, qR [m] (NaN where not measurable)
+    #: (k+1,) mileage of each profile [m] (0 = new)
+    mileage_m: np.ndarray = None
+    #: (k+1, 8, 2) wear depth normal to the new profile at the rolling circle and at its Sd point
+    #: [m] (:mod:`railwear.wear.measures`; 0 for the new profile, NaN for files before issue 19)
+    depth_at: np.ndarray = None
+    #: (k+1, 4) equivalent conicity of the wheelsets, EN 15302 at 3 mm [-] (NaN: not known)
+    conicity: np.ndarray = None
 
     @property
     def sh(self) -> np.ndarray:
@@ -72,6 +93,37 @@ class Profiles:
         """(k+1, 8) flange slope qR [m]."""
         return self.flange[..., 2]
 
+    @property
+    def rolling_circle_depth(self) -> np.ndarray:
+        """(k+1, 8) wear depth at the rolling circle [m]."""
+        return self.depth_at[..., 0]
+
+    @property
+    def flange_depth(self) -> np.ndarray:
+        """(k+1, 8) wear depth at the flange (the new profile's Sd point) [m]."""
+        return self.depth_at[..., 1]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """EN 15313 limits of the run (assumed values [A], ``source``) and when the wheels reached
+    them, interpolated between the wear steps."""
+
+    names: tuple            #: ("Sh_max", "Sd_min", "Sd_max", "qR_min")
+    value_m: np.ndarray     #: (4,) the limit values [m]
+    mileage_m: np.ndarray   #: (8, 4) mileage at which each wheel reached each limit [m] (NaN: not reached)
+    stop_on: tuple          #: the limits that stop an until = "reprofile" run (and define the first)
+    source: str
+    first_limit: str        #: the first of stop_on reached ("" : none)
+    first_wheel: str        #: its wheel ("" : none)
+    first_mileage_m: float  #: its mileage [m] (NaN: none) -- the re-profiling mileage
+
+    def mileage_of(self, limit: str) -> np.ndarray:
+        """(8,) mileage [m] at which each wheel reached ``limit`` (NaN: not reached)."""
+        if limit not in self.names:
+            raise KeyError(f"limit {limit!r}: not one of {', '.join(self.names)}")
+        return self.mileage_m[:, self.names.index(limit)]
+
 
 @dataclass(frozen=True)
 class Wear:
@@ -85,6 +137,10 @@ class Wear:
     wall_time_s: np.ndarray           #: (k,)
     depth: np.ndarray                 #: (k, 8, n) wear depth [m]
     area: np.ndarray                  #: (k, 8) wear area [m²]
+    load: tuple = ()                  #: (k,) the legs' load states, "+"-joined ("" for older files)
+    delta_d_m: np.ndarray = None      #: (k,) peak depth applied per step [m] (NaN: older files)
+    change: np.ndarray = None         #: (k,) the wear-rate distribution's change per step [-] (NaN at step 1)
+    leg_distance_m: np.ndarray = None  #: (k, n_legs) distance run per leg [m]
 
     @property
     def total_depth(self) -> np.ndarray:
@@ -169,6 +225,9 @@ class Result:
     samples: object | None   #: :class:`railwear.wear.samples.ContactSamples` of the last iteration (thinned)
     samples_thin: int
     history: History | None  #: failed runs: the dynamics up to the failure
+    limits: Limits | None = None  #: EN 15313 limits and their mileages (None: files before issue 19)
+    #: the worn profiles at the [output] profiles_at_km reached: mileage [m] → (8, n) dr [m]
+    profiles_at: dict = None
 
     @property
     def y(self) -> np.ndarray:
@@ -178,6 +237,21 @@ class Result:
     @property
     def failed(self) -> bool:
         return self.meta.status != "complete"
+
+    def profile_at(self, mileage_m: float) -> np.ndarray:
+        """(8, n) radius offset [m] of the profiles at ``mileage_m`` [m]: an [output]
+        profiles_at_km mileage, or any step mileage (within 1 m); KeyError otherwise."""
+        if self.profiles is None:
+            raise KeyError("the run has no profiles")
+        for m, dr in (self.profiles_at or {}).items():
+            if abs(m - mileage_m) <= 1.0:
+                return dr
+        j = np.nonzero(np.abs(self.profiles.mileage_m - mileage_m) <= 1.0)[0]
+        if j.size:
+            return self.profiles.dr[int(j[0])]
+        raise KeyError(f"no profiles at {mileage_m / 1e3:g} km: profiles_at "
+                       f"{', '.join(f'{m / 1e3:g}' for m in self.profiles_at) or 'none'} km, steps up to "
+                       f"{self.profiles.mileage_m[-1] / 1e3:g} km")
 
     def wheel_index(self, name: str) -> int:
         try:
@@ -208,9 +282,14 @@ class Result:
              "Sh": (("iteration", "wheel"), p.sh, {"units": "m", "long_name": "flange height (EN 15313)"}),
              "Sd": (("iteration", "wheel"), p.sd, {"units": "m", "long_name": "flange thickness (EN 15313)"}),
              "qR": (("iteration", "wheel"), p.qr, {"units": "m", "long_name": "flange slope (EN 15313)"}),
+             "depth_at": (("iteration", "wheel", "depth_point"), p.depth_at,
+                          {"units": "m", "long_name": "wear depth at the rolling circle and the flange"}),
+             "conicity": (("iteration", "wheelset"), p.conicity,
+                          {"units": "1", "long_name": "equivalent conicity, EN 15302 at 3 mm"}),
              "direction": ("iteration", direction)},
             coords={"iteration": p.iteration, "wheel": list(self.wheels), "y": ("y", p.y, {"units": "m"}),
-                    "mileage_m": ("iteration", mileage, {"units": "m"})},
+                    "mileage_m": ("iteration", mileage, {"units": "m"}),
+                    "depth_point": ["rolling_circle", "flange"], "wheelset": np.arange(1, 5)},
             attrs=attrs)
 
 
@@ -242,20 +321,50 @@ def open_result(path) -> Result:
             wall_time_s=float(a.get("wall_time_s", 0.0)), mileage_m=float(a.get("mileage_m", 0.0)),
             n_iterations=int(a.get("n_iterations", 0)), exudyn_version=str(a.get("exudyn_version", "")),
             numpy_version=str(a.get("numpy_version", "")),
-            retried_passes=tuple(rh5.strings(f["retried_passes"])) if "retried_passes" in f else ())
+            retried_passes=tuple(rh5.strings(f["retried_passes"])) if "retried_passes" in f else (),
+            stop_reason=str(a.get("stop_reason", "")), until=str(a.get("until", "mileage")),
+            mileage_target_m=float(a.get("mileage_target_m", np.nan)),
+            step_control=str(a.get("step_control", "fixed")),
+            legs=tuple(rh5.strings(f["legs"])) if "legs" in f else (),
+            resumed_from_step=int(a.get("resumed_from_step", 0)))
         wheels = tuple(rh5.strings(f["wheel"]))
-        profiles = wear = None
+        profiles = wear = limits = None
+        profiles_at = {}
         if "y" in f:
             it = f["iterations"]
             k = it["iteration"].shape[0]
+            nw = len(wheels)
+
+            def opt(name, shape, fill=np.nan):
+                return it[name][()] if name in it else np.full((k, *shape), fill)
+
+            mileage = it["mileage_m"][()]
+            con0 = f["initial/conicity"][()] if "conicity" in f["initial"] else np.full(4, np.nan)
             profiles = Profiles(
                 y=f["y"][()], iteration=np.arange(k + 1),
                 dr=np.concatenate([f["initial/dr"][()][None], it["dr"][()]]),
-                flange=np.concatenate([f["initial/flange"][()][None], it["flange"][()]]))
+                flange=np.concatenate([f["initial/flange"][()][None], it["flange"][()]]),
+                mileage_m=np.concatenate([[0.0], mileage]),
+                depth_at=np.concatenate([np.zeros((1, nw, 2)), opt("depth_at", (nw, 2))]),
+                conicity=np.concatenate([con0[None], opt("conicity", (4,))]))
             wear = Wear(iteration=it["iteration"][()], direction=tuple(rh5.strings(it["direction"])),
                         simulated_distance_m=it["simulated_distance_m"][()],
-                        step_distance_m=it["step_distance_m"][()], mileage_m=it["mileage_m"][()],
-                        wall_time_s=it["wall_time_s"][()], depth=it["depth"][()], area=it["area"][()])
+                        step_distance_m=it["step_distance_m"][()], mileage_m=mileage,
+                        wall_time_s=it["wall_time_s"][()], depth=it["depth"][()], area=it["area"][()],
+                        load=tuple(rh5.strings(it["load"])) if "load" in it else ("",) * k,
+                        delta_d_m=opt("delta_d_m", ()), change=opt("change", ()),
+                        leg_distance_m=(it["leg_distance_m"][()] if "leg_distance_m" in it
+                                        else it["simulated_distance_m"][()][:, None]))
+            if "limits" in f:
+                g = f["limits"]
+                limits = Limits(names=tuple(rh5.strings(f["limit"])), value_m=g["value_m"][()],
+                                mileage_m=g["mileage_m"][()], stop_on=tuple(rh5.strings(g["stop_on"])),
+                                source=str(g.attrs.get("source", "")), first_limit=str(g.attrs.get("first_limit", "")),
+                                first_wheel=str(g.attrs.get("first_wheel", "")),
+                                first_mileage_m=float(g.attrs.get("first_mileage_m", np.nan)))
+            if "output_profiles" in f:
+                for m, j in zip(f["output_profiles/mileage_m"][()], f["output_profiles/iteration"][()]):
+                    profiles_at[float(m)] = profiles.dr[int(j)]
         samples, thin = None, 0
         if "samples" in f:
             from railwear.wear.samples import ContactSamples
@@ -263,7 +372,7 @@ def open_result(path) -> Result:
             samples = ContactSamples.read_hdf5(f["samples"])
             thin = int(f["samples"].attrs.get("thin", 1))
         history = _read_history(f["history"]) if "history" in f else None
-    return Result(path, meta, wheels, profiles, wear, samples, thin, history)
+    return Result(path, meta, wheels, profiles, wear, samples, thin, history, limits, profiles_at)
 
 
 def _read_history(g) -> History:

@@ -80,7 +80,8 @@ def test_guiding_wheelsets_wear_more_in_a_curve(short_run):
 
 def test_figures_written(short_run):
     _, s = short_run
-    assert len(s.figures) == 3
+    assert len(s.figures) == 4          # wear depth, profiles, measures over mileage, line
+    assert any(f.endswith("_measures.png") for f in s.figures)
     for f in s.figures:
         assert Path(f).read_bytes()[:4] == b"\x89PNG"
 
@@ -130,7 +131,7 @@ def test_cli_run_show_plot_json(tmp_path, capsys):
     assert main(["show", data["result_file"]]) == 0
     assert "total wear area" in capsys.readouterr().out
     assert main(["plot", data["result_file"], "--out", str(tmp_path / "figs")]) == 0
-    assert len(list((tmp_path / "figs").glob("*.png"))) == 2
+    assert len(list((tmp_path / "figs").glob("*.png"))) == 3      # the line needs the line file
 
 
 def test_cli_bad_case_is_one_line(tmp_path, capsys):
@@ -165,6 +166,27 @@ def test_reverse_route_keeps_the_rail_inclination():
     inc_f = np.asarray(f["inclination"], float) * np.ones_like(f["s"])
     inc_r = np.asarray(r["inclination"], float) * np.ones_like(r["s"])
     assert inc_f.max() == pytest.approx(1 / 20) and inc_f.min() < 1 / 30      # both occur here
-    # the reverse sample at mirrored chainage has the forward inclination
-    s_mirror = f["s"][-1] - (r["s"] - r["s"][0])
-    np.testing.assert_allclose(inc_r, np.interp(s_mirror, f["s"], inc_f), atol=1e-9)
+    # the reverse sample at mirrored chainage has the forward inclination (the reverse pass
+    # starts route.lead_out past the stretch's end, on a straight)
+    s_mirror = f["s"][-1] + route.lead_out - (r["s"] - r["s"][0])
+    on = s_mirror <= f["s"][-1]
+    np.testing.assert_allclose(inc_r[on], np.interp(s_mirror[on], f["s"], inc_f), atol=1e-9)
+
+
+def test_a_reverse_pass_starts_on_a_straight_past_the_stretch():
+    """A stretch that ends in a curve: the reverse pass (a [traffic] leg, the return trip) starts
+    on the next straight past its end (it used to start in the curve and leave the contact table
+    at t = 0), as the forward pass starts on a straight before the stretch."""
+    import railwear
+    from railwear.cases.line import load_line
+    from railwear.wagon_model.route import build_route
+
+    line = load_line(Path(railwear.__file__).parent / "examples" / "s_curve_r150.csv", v_stop_kmh=10.0)
+    route = build_route(line, (50.0, 300.0))             # ends in the reversing clothoid
+    r = route.reverse
+    assert route.lead_out > 200.0                         # to the straight at the end of the line
+    n = int(20.0 / (r["s"][1] - r["s"][0]))
+    assert np.all(np.abs(r["curvature"][:n]) < 1e-6)      # the first 20 m of the reverse pass are straight
+    assert r["s"][-1] - r["s"][0] == pytest.approx(route.lead_out + (300.0 - 50.0) + route.lead_in, abs=0.1)
+    # a stretch that ends on a straight: no lead-out
+    assert build_route(line, (50.0, 590.0)).lead_out == 0.0

@@ -76,6 +76,25 @@ def _straight_start(line, s0: float) -> float:
     return float(grid[hits[-1]]) if hits.size else float(line.s_start)
 
 
+def _straight_end(line, s1: float) -> float:
+    """Smallest chainage ≥ s1 (on the 1 m grid from s1) up to which the 20 m before are straight:
+    the start of a reverse pass (a stretch ending in a curve gets a lead-out, the reverse pass's
+    lead-in, as :func:`_straight_start` gives the forward pass a lead-in). The line's end when no
+    such chainage exists."""
+    end = float(line.s_end)
+    if s1 >= end - 1e-9:
+        return end
+    js = s1 + np.arange(int(math.floor(end - s1)) + 1, dtype=float)      # candidate ends
+    grid = np.arange(s1 - 20.0, js[-1] + 0.5, 1.0)
+    inside = grid >= line.s_start - 1e-9
+    ok = np.zeros(grid.size, bool)
+    ok[inside] = np.abs(line.track.at(np.clip(grid[inside], line.s_start, end)).curvature) < 1e-6
+    bad = np.concatenate(([0], np.cumsum(~ok)))
+    straight = (bad[21:21 + js.size] - bad[:js.size]) == 0     # window [j - 20, j] all straight
+    hits = np.flatnonzero(straight)
+    return float(js[hits[0]]) if hits.size else end
+
+
 def min_stretch_length() -> float:
     """The shortest stretch the dynamics can run [m]: the car body starts 10 m in and stops 16 m
     before the end (:mod:`wagon_model.simulate`), plus 1 m."""
@@ -114,7 +133,9 @@ def stretch_problem(line, s0: float, s1: float) -> str | None:
 class Route:
     """The stretch as the dynamics runs it: track samples (:meth:`Track.sample` tables) and speed
     profiles (s [m], v [m/s]) for both directions; ``s0``, ``s1`` [m] the stretch asked for,
-    ``lead_in`` [m] the straight run before ``s0`` (the samples start at ``s0 - lead_in``)."""
+    ``lead_in`` [m] the straight run before ``s0`` (the forward samples start at ``s0 -
+    lead_in``), ``lead_out`` [m] the run past ``s1`` to a straight that the reverse pass starts on
+    (its first ``lead_out`` m lie beyond the stretch; its last ``lead_in`` m before it)."""
 
     forward: dict
     reverse: dict
@@ -123,6 +144,7 @@ class Route:
     s0: float
     s1: float
     lead_in: float
+    lead_out: float = 0.0
 
 
 def build_route(line, stretch, ds: float = 0.05) -> Route:
@@ -139,13 +161,21 @@ def build_route(line, stretch, ds: float = 0.05) -> Route:
     sub = line.stretch(start, s1)
     fwd = sub.track.sample(ds)
     sp = (np.asarray(sub.speed_s, float), np.asarray(sub.speed_v, float))
-    # reverse: mirror chainage, negate curvature and superelevation
-    s = fwd["s"]
+    # reverse: from a straight at or past s1 (the lead-out), mirror chainage, negate curvature
+    # and superelevation
+    end = _straight_end(line, s1)
+    if end > s1 + 1e-9:
+        sub_r = line.stretch(start, end)
+        fwd_r = sub_r.track.sample(ds)
+        sp_r = (np.asarray(sub_r.speed_s, float), np.asarray(sub_r.speed_v, float))
+    else:
+        end, fwd_r, sp_r = s1, fwd, sp
+    s = fwd_r["s"]
     s_rev = (s[-1] - s[::-1]) + s[0]
     # the rail inclination runs backwards too (1:20 curves stay 1:20 on the return trip)
-    incl = np.asarray(fwd["inclination"], float) * np.ones_like(s)
-    rev_track = Track.from_samples(s_rev, -fwd["curvature"][::-1], -fwd["superelevation"][::-1],
+    incl = np.asarray(fwd_r["inclination"], float) * np.ones_like(s)
+    rev_track = Track.from_samples(s_rev, -fwd_r["curvature"][::-1], -fwd_r["superelevation"][::-1],
                                    inclination=(s_rev, incl[::-1].copy()))
     rev = rev_track.sample(ds)
-    sp_rev = ((sp[0][-1] - sp[0][::-1]) + sp[0][0], sp[1][::-1])
-    return Route(fwd, rev, sp, sp_rev, s0, s1, s0 - start)
+    sp_rev = ((sp_r[0][-1] - sp_r[0][::-1]) + sp_r[0][0], sp_r[1][::-1])
+    return Route(fwd, rev, sp, sp_rev, s0, s1, s0 - start, end - s1)

@@ -1,5 +1,7 @@
 """Wear reports: wear-area table (mm²) and the paper's figures (Fig. 10 wear depth across the
-profile of the 8 wheels, Fig. 14 original vs worn profile).
+profile of the 8 wheels, Fig. 14 original vs worn profile, Fig. 14b the profiles at chosen
+mileages) and the long-term measures over mileage (EN 15313 Sh/Sd/qR, wear depth at the rolling
+circle and the flange, equivalent conicity).
 
 The plot functions draw into a given matplotlib Axes (``ax=``) or into a new
 :class:`matplotlib.figure.Figure` (no pyplot, so importing this module never selects or changes a
@@ -19,7 +21,7 @@ from railwear.wear.errors import WearError
 from railwear.wear.samples import WHEEL_NAMES
 
 __all__ = ["wear_area_table", "format_area_table", "plot_wear_depth", "plot_profiles", "save_figure",
-           "wheel_styles", "DEPTH_UM_BELOW"]
+           "wheel_styles", "DEPTH_UM_BELOW", "plot_measures", "plot_profiles_at"]
 
 #: the wear-depth figure switches from mm to µm when the largest depth is below this [m]
 DEPTH_UM_BELOW = 1e-4
@@ -150,6 +152,102 @@ def plot_profiles(original: WheelProfile, worn, path=None, labels=None, title: s
     if ax2 is not None:
         ax2.set_ylabel("radial difference [mm]")
         ax2.grid(True, alpha=0.3)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_measures(mileage, flange, depth_at=None, conicity=None, limits=None, path=None,
+                  wheel_names=WHEEL_NAMES, title: str = "", *, ax=None):
+    """Long-term wear over mileage (issue 19): EN 15313 Sh, Sd, qR per wheel (with the limits of
+    ``limits``, a :class:`wear.flange.FlangeLimits`, as dashed lines), the wear depth at the
+    rolling circle and at the flange point per wheel (:mod:`wear.measures`), and the equivalent
+    conicity (EN 15302, ŷ = 3 mm) per wheelset. ``mileage`` (k+1,) [m]; ``flange`` (k+1, 8, 3)
+    [m]; ``depth_at`` (k+1, 8, 2) [m]; ``conicity`` (k+1, 4) [-] (None: panel left empty).
+    ``ax``: six Axes (default a new 3 x 2 Figure). Saves to ``path`` if given. Returns the Figure."""
+    M = np.asarray(mileage, dtype=float) / 1e3
+    f = np.asarray(flange, dtype=float)
+    if f.ndim != 3 or f.shape[0] != M.size or f.shape[2] != 3:
+        raise WearError("flange", f"must be (k+1, n_wheels, 3) with k+1 = {M.size}, got {f.shape}")
+    if path is not None and Path(path).suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise WearError("path", f"{path}: unsupported figure format '{Path(path).suffix}' (png, pdf, svg, jpg)")
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(11, 10), layout="tight")
+        axes = list(fig.subplots(3, 2, sharex=True).ravel())
+    else:
+        fig, axes = _new_axes(ax, None)
+        if len(axes) != 6:
+            raise WearError("ax", f"six Axes needed, got {len(axes)}")
+    names = list(wheel_names) if len(wheel_names) == f.shape[1] else [f"wheel{i}" for i in range(f.shape[1])]
+    styles = wheel_styles(f.shape[1])
+    lim = {} if limits is None else {0: [limits.sh_max], 1: [limits.sd_min, limits.sd_max], 2: [limits.qr_min]}
+    for j, (label, a) in enumerate(zip(("flange height Sh [mm]", "flange thickness Sd [mm]",
+                                        "flange slope qR [mm]"), axes[:3])):
+        for w, st in enumerate(styles):
+            a.plot(M, f[:, w, j] * 1e3, label=names[w], **st)
+        for v in lim.get(j, []):
+            a.axhline(v * 1e3, color="k", ls="--", lw=1.0, label="EN 15313 limit [A]")
+        a.set_ylabel(label)
+    if depth_at is not None:
+        d = np.asarray(depth_at, dtype=float)
+        for j, (label, a) in enumerate(zip(("wear depth at the rolling circle [mm]",
+                                            "wear depth at the flange (Sd point) [mm]"), axes[3:5])):
+            for w, st in enumerate(styles):
+                a.plot(M, d[:, w, j] * 1e3, label=names[w], **st)
+            a.set_ylabel(label)
+    if conicity is not None:
+        c = np.asarray(conicity, dtype=float)
+        for i in range(c.shape[1]):
+            axes[5].plot(M, c[:, i], marker=".", label=f"wheelset {i + 1}")
+        axes[5].set_ylabel("equivalent conicity at 3 mm [-]")
+        axes[5].legend(fontsize=8)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    for a in axes[4:]:
+        a.set_xlabel("mileage [km]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    seen = dict(zip(labels, handles))
+    axes[0].legend(seen.values(), seen.keys(), ncol=3, fontsize=7)
+    axes[0].set_title(title or "EN 15313 measures, wear depth and conicity over mileage")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_profiles_at(y, initial_dr, worn_dr: dict, depth: dict | None = None, path=None, title: str = "", *, ax=None):
+    """The paper's Fig. 14b: the mean of the 8 wheels' profiles (radius offset [mm] against y
+    [mm]) new and at chosen mileages, and the mean wear depth across the profile at each.
+    ``y`` (n,) [m]; ``initial_dr`` (8, n) [m]; ``worn_dr`` {mileage [m]: (8, n) [m]}; ``depth``
+    {mileage [m]: (8, n) [m]} the cumulative wear depth (default: the radial difference to the new
+    profile). ``ax``: two Axes (default a new two-panel Figure). Returns the Figure."""
+    y = np.asarray(y, dtype=float)
+    dr0 = np.asarray(initial_dr, dtype=float)
+    if dr0.ndim != 2 or dr0.shape[1] != y.size:
+        raise WearError("initial_dr", f"must be (n_wheels, {y.size}), got {dr0.shape}")
+    if path is not None and Path(path).suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise WearError("path", f"{path}: unsupported figure format '{Path(path).suffix}' (png, pdf, svg, jpg)")
+    if ax is None:
+        fig, axes = _new_axes(None, (8, 6), 2, sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    else:
+        fig, axes = _new_axes(ax, None)
+        if len(axes) != 2:
+            raise WearError("ax", f"two Axes needed (profiles, wear depth), got {len(axes)}")
+    axes[0].plot(y * 1e3, dr0.mean(axis=0) * 1e3, "k-", lw=1.2, label="new")
+    for m, dr in sorted(worn_dr.items()):
+        dr = np.asarray(dr, dtype=float)
+        lab = f"{m / 1e3:g} km"
+        axes[0].plot(y * 1e3, dr.mean(axis=0) * 1e3, lw=1.0, label=lab)
+        d = np.asarray(depth[m], dtype=float) if depth is not None and m in depth else dr0 - dr
+        axes[1].plot(y * 1e3, d.mean(axis=0) * 1e3, lw=1.2, label=lab)
+    axes[0].set_ylabel("radius offset dr, mean of the 8 wheels [mm]")
+    axes[1].set_ylabel("mean wear depth [mm]")
+    axes[1].set_xlabel("lateral position on the wheel y [mm] (flange < 0 < field side)")
+    axes[0].set_title(title or "Worn profiles at chosen mileages (paper Fig. 14b)")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
     if path is not None:
         save_figure(fig, path)
     return fig
