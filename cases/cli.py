@@ -26,7 +26,7 @@ from railwear.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EX
 __all__ = ["main", "build_parser", "UserInputError", "COMMANDS", "EPILOG"]
 
 #: subcommand modules in railwear.cases.commands, in the order shown by ``railwear --help``
-COMMANDS = ["run", "show", "plot", "geometry", "surrogate", "sweep", "report", "check", "examples"]
+COMMANDS = ["run", "show", "plot", "compare", "geometry", "surrogate", "sweep", "report", "check", "examples"]
 
 EPILOG = """\
 exit status:

@@ -100,7 +100,8 @@ def run_adaptive(sweep: Sweep, *, scheduler: str | None = None, workers: int | N
     output = settings["output"]
     width = run_id_width(sweep, settings["max_runs"])
     folder = prepare_folder(sweep)
-    runner = Runner(sweep, folder, serial=serial, scheduler=scheduler, workers=workers, client=client)
+    runner = Runner(sweep, folder, serial=serial, scheduler=scheduler, workers=workers, client=client,
+                    resume=resume)
     bar = progress_bar(sweep, settings["max_runs"], progress)
     specs: list[RunSpec] = []
     records: dict[int, RunRecord] = {}

@@ -93,7 +93,8 @@ def _outputs_of(summary, outputs) -> dict:
             continue
         base, _, sub = f.partition(".")
         if sub:
-            out[f] = float((summary.wear_area_mm2 or {}).get(sub, math.nan)) if summary.wear_area_mm2 else math.nan
+            table = getattr(summary, base) or {}     # wear_area_mm2.<wheel>, limit_km.<limit>
+            out[f] = float(table.get(sub, math.nan))
         else:
             out[f] = float(getattr(summary, base))
     return out
@@ -137,13 +138,14 @@ def _read_checks(path: Path, case, checks: dict) -> dict | None:
 
 
 def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, outputs: tuple,
-                numba_threads: int | None = None, checks: dict | None = None) -> dict:
+                numba_threads: int | None = None, checks: dict | None = None, resume: bool = True) -> dict:
     """Run one sweep run (and its ``checks``, see the module doc); returns a plain record dict
     (status, reason, outputs, wall_time_s, result_file). Only plain data goes in and out, so it
     works in any Dask worker: the case and the Exudyn model are built here.
 
     Deterministic failures (invalid overrides, model failures) return status "failed"; other
     exceptions propagate so that the caller (Dask ``retries`` or the serial loop) tries again.
+    ``resume``: a run that was interrupted continues from its checkpoint (:mod:`cases.checkpoint`).
     """
     from railwear.cases.run import run_case
 
@@ -167,7 +169,7 @@ def execute_run(base_case: str, overrides: dict, name: str, out_dir: str, output
     except ValueError as exc:  # ConfigError and other input errors: deterministic
         return failed(exc)
     try:
-        summary = run_case(case, out_dir=out_dir, quiet=True)
+        summary = run_case(case, out_dir=out_dir, quiet=True, resume=resume)
     except (ValueError, FileNotFoundError) as exc:  # bad input met while building (profiles, line)
         return failed(exc)
     outs = _outputs_of(summary, outputs) if summary.status == "complete" else nan_out
@@ -330,8 +332,8 @@ class Runner:
     :meth:`close` ends what this runner started. ``mode`` / ``n_workers`` say what ran."""
 
     def __init__(self, sweep: Sweep, folder: Path, *, serial: bool = False, scheduler: str | None = None,
-                 workers: int | None = None, client=None):
-        self.sweep, self.folder, self.serial = sweep, folder, serial
+                 workers: int | None = None, client=None, resume: bool = True):
+        self.sweep, self.folder, self.serial, self.resume = sweep, folder, serial, resume
         self.scheduler, self.workers = scheduler, workers
         self.client, self.cluster, self.own_client = client, None, client is None
         self.mode, self.n_workers = "serial", 1
@@ -358,7 +360,8 @@ class Runner:
         for spec in todo:
             for attempt in range(1, sw.retries + 2):
                 try:
-                    rec = _record(spec, execute_run(*self._args(spec), numba_threads=1, checks=sw.checks))
+                    rec = _record(spec, execute_run(*self._args(spec), numba_threads=1, checks=sw.checks,
+                                                    resume=self.resume))
                     break
                 except (KeyboardInterrupt, SystemExit):
                     raise
@@ -415,6 +418,7 @@ class Runner:
         try:
             for spec in todo:
                 fut = client.submit(execute_run, *self._args(spec), numba_threads=1, checks=sw.checks,
+                                    resume=self.resume,
                                     key=f"railwear-{spec.name}-{os.getpid()}-{time.time_ns()}", pure=False,
                                     retries=sw.retries)
                 futures[fut] = spec
@@ -503,7 +507,8 @@ def run_sweep(sweep: Sweep, *, scheduler: str | None = None, workers: int | None
     specs = expand(sweep)
     folder = prepare_folder(sweep)
     records: dict[int, RunRecord] = {}
-    runner = Runner(sweep, folder, serial=serial, scheduler=scheduler, workers=workers, client=client)
+    runner = Runner(sweep, folder, serial=serial, scheduler=scheduler, workers=workers, client=client,
+                    resume=resume)
     bar = progress_bar(sweep, len(specs), progress)
     try:
         run_specs(sweep, specs, runner, records, resume=resume, bar=bar, on_record=on_record)

@@ -85,8 +85,14 @@ __all__ = ["SweepError", "SweepFile", "ParameterSection", "DesignSection", "Outp
            "ExecutionSection", "Parameter", "RunSpec", "Sweep", "SUMMARY_FIELDS", "CHECK_FIELDS",
            "TABLE_FIXED_COLUMNS", "ADAPTIVE_KEYS", "ADAPTIVE_DEFAULTS"]
 
-#: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>)
-SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2")
+#: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>;
+#: reprofile_km: the first EN 15313 limit of the wheels, limit_km.<limit>: the mileage at which the
+#: first wheel reached that limit, NaN when not reached)
+SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2",
+                  "reprofile_km", "limit_km")
+#: the sub-fields of the tables among SUMMARY_FIELDS (wheels; the limits of wear.limits.LIMIT_NAMES)
+SUMMARY_SUBFIELDS = {"wear_area_mm2": ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"),
+                     "limit_km": ("Sh_max", "Sd_min", "Sd_max", "qR_min")}
 #: output columns filled by the ``[checks]`` of a sweep (not ResultSummary fields)
 CHECK_FIELDS = ("critical_speed_kmh",)
 #: non-input / non-output columns of the results table
@@ -259,13 +265,13 @@ class OutputsSection(BaseModel):
     fields: list[str] = Field(
         default_factory=lambda: ["total_wear_area_mm2", "mileage_km"],
         description="ResultSummary fields: total_wear_area_mm2, mileage_km, wall_time_s, n_iterations, "
-                    "wear_area_mm2 (all 8 wheels) or wear_area_mm2.<wheel> (1L … 4R).")
+                    "wear_area_mm2 (all 8 wheels) or wear_area_mm2.<wheel> (1L … 4R), reprofile_km "
+                    "(the first EN 15313 limit of stop_on), limit_km (all four) or limit_km.<limit> "
+                    "(Sh_max, Sd_min, Sd_max, qR_min: the mileage the first wheel reached it).")
 
     @field_validator("fields")
     @classmethod
     def _fields(cls, value: list[str]) -> list[str]:
-        from railwear.cases.results import WHEEL_NAMES
-
         out: list[str] = []
         for i, name in enumerate(value):
             base, _, sub = name.partition(".")
@@ -276,11 +282,14 @@ class OutputsSection(BaseModel):
                 close = difflib.get_close_matches(base, SUMMARY_FIELDS, n=1)
                 hint = f"did you mean '{close[0]}'? " if close else ""
                 raise KeyedError((i,), f"unknown summary field '{name}' ({hint}allowed: "
-                                          f"{', '.join(SUMMARY_FIELDS)}, wear_area_mm2.<wheel>)")
-            if sub and (base != "wear_area_mm2" or sub not in WHEEL_NAMES):
-                raise KeyedError((i,), f"'{name}': only wear_area_mm2 has sub-fields, the wheels "
-                                          f"{', '.join(WHEEL_NAMES)}")
-            expanded = [f"wear_area_mm2.{w}" for w in WHEEL_NAMES] if name == "wear_area_mm2" else [name]
+                                          f"{', '.join(SUMMARY_FIELDS)}, wear_area_mm2.<wheel>, limit_km.<limit>)")
+            if sub and sub not in SUMMARY_SUBFIELDS.get(base, ()):
+                if base not in SUMMARY_SUBFIELDS:
+                    raise KeyedError((i,), f"'{name}': only {' and '.join(SUMMARY_SUBFIELDS)} have sub-fields")
+                raise KeyedError((i,), f"'{name}': the sub-fields of {base} are "
+                                          f"{', '.join(SUMMARY_SUBFIELDS[base])}")
+            expanded = ([f"{name}.{w}" for w in SUMMARY_SUBFIELDS[name]] if name in SUMMARY_SUBFIELDS
+                        else [name])
             for e in expanded:
                 if e in out:
                     raise KeyedError((i,), f"field '{e}' is listed twice")
