@@ -1,0 +1,168 @@
+"""Benchmark of long-term wear (issue 19): the adaptive depth step against the fixed one, and the
+numbers of the issue's closing note from finished runs.
+
+``accuracy``: runs CASE to ``--km`` (default 2 000) twice, with the fixed depth step (the case's
+``step_mm``, 0.01 mm) and with the adaptive one (``step_control = "adaptive"``, the case's or the
+default step_max_mm / step_growth / step_change_tolerance), and prints what the issue asks of the
+adaptive step: the largest difference of the final profiles of the 8 wheels (radius offset on the
+1201-node grid, mm; accepted: <= 0.02 mm) and the mileage at which the deepest cumulative wear of
+any wheel first reaches ``--depth-mm`` (interpolated between steps; accepted: within 2 %), plus
+the wear steps, dynamics passes and wall time of each. ``--stretch S0:S1`` (km) for a quick trial.
+The two runs go to ``--out`` (default a temporary folder) and resume from their checkpoints when
+interrupted.
+
+``summary RESULT.h5 ...``: per result, the numbers of the closing note: at each ``profiles_at_km``
+the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
+uniformity of the tread wear (the coefficient of variation of the mean wear depth over the tread,
+y = -20 … +40 mm, where it is above 10 % of its peak), Sh, Sd, qR (mean and extreme); the first
+EN 15313 limit (mileage, limit, wheel) and the wall time.
+
+    .venv/bin/python benchmarks/bench_longterm.py accuracy railwear/examples/ruebeland_longterm.toml [--km 2000]
+        [--depth-mm 0.1] [--stretch 0:2.5] [--out DIR]
+    .venv/bin/python benchmarks/bench_longterm.py summary out/ruebeland_longterm/*.h5
+
+Cost of a run (measured with ``nice`` beside a 2-core sweep, the two legs of
+``ruebeland_longterm.toml``: 30 s per wear step of 2 x 2.5 km of the line, 403 s per step of the
+whole line, 8.2 km of mileage per step at 0.01 mm; the README has the estimate). A functional
+trial on the 100 m R 300 m test curve (``tests/test_longterm_run.py``'s line with a 100 m arc,
+0.02 mm fixed against 0.02 … 0.03 mm adaptive, 30 km): 6 against 5 steps, final profiles within
+0.015 mm -- too short to say anything about the 2 000 km acceptance.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def mileage_to_depth(mileage, cum_depth_peak, target: float) -> float:
+    """First mileage [m] at which ``cum_depth_peak`` (k+1,) [m] reaches ``target`` [m],
+    interpolated linearly between steps; NaN when it does not."""
+    M, d = np.asarray(mileage, float), np.asarray(cum_depth_peak, float)
+    k = np.nonzero(d >= target)[0]
+    if k.size == 0:
+        return math.nan
+    k = int(k[0])
+    if k == 0:
+        return float(M[0])
+    return float(M[k - 1] + (target - d[k - 1]) / (d[k] - d[k - 1]) * (M[k] - M[k - 1]))
+
+
+def _run(case, out: Path, name: str):
+    import dataclasses
+
+    from railwear.cases.run import run_case
+
+    t0 = time.perf_counter()
+    s = run_case(dataclasses.replace(case, name=name), out_dir=out, quiet=False)
+    return s, time.perf_counter() - t0
+
+
+def accuracy(args) -> int:
+    import railwear
+    from railwear.cases.config import load_case
+
+    base = load_case(args.case)
+    over = {"wear.until": "mileage", "wear.max_mileage_km": None, "wear.mileage_km": float(args.km),
+            "output.figures": False, "wear.max_steps": 100000}
+    if args.stretch:
+        a, b = (float(v) for v in args.stretch.split(":"))
+        over["line.stretch_km"] = [a, b]
+    adaptive = {k: getattr(base.raw.wear, k) for k in ("step_max_mm", "step_growth", "step_change_tolerance")}
+    fixed = base.with_overrides({**over, "wear.step_control": "fixed", "wear.step_max_mm": None,
+                                 "wear.step_growth": None, "wear.step_change_tolerance": None})
+    adapt = base.with_overrides({**over, "wear.step_control": "adaptive",
+                                 **{f"wear.{k}": v for k, v in adaptive.items()}})
+    out = Path(args.out or tempfile.mkdtemp(prefix="bench_longterm_"))
+    res = {}
+    for label, case in (("fixed", fixed), ("adaptive", adapt)):
+        s, wall = _run(case, out, f"{base.name}_{label}")
+        if s.status != "complete":
+            print(f"{label}: {s.status}: {s.reason}")
+            return 3
+        r = railwear.open_result(s.result_file)
+        cum = np.concatenate([np.zeros((1, 8, r.y.size)), np.cumsum(r.wear.depth, axis=0)])
+        res[label] = (r, cum.max(axis=(1, 2)), wall)
+    (rf, pf, wf), (ra, pa, wa) = res["fixed"], res["adaptive"]
+    legs = len(rf.meta.legs) or 1
+    ddr = np.abs(rf.profiles.dr[-1] - ra.profiles.dr[-1]).max() * 1e3
+    target = args.depth_mm * 1e-3
+    mf = mileage_to_depth(rf.profiles.mileage_m, pf, target)
+    ma = mileage_to_depth(ra.profiles.mileage_m, pa, target)
+    print(f"{base.name} to {args.km:g} km ({' + '.join(rf.meta.legs)}), out {out}")
+    for label, (r, _, wall) in res.items():
+        n = len(r.wear.mileage_m)
+        print(f"  {label:8s}: {n} wear steps, {n * legs} dynamics passes, wall {wall:.0f} s, "
+              f"depth step {np.nanmin(r.wear.delta_d_m) * 1e3:.4f} … {np.nanmax(r.wear.delta_d_m) * 1e3:.4f} mm")
+    print(f"  final profiles: largest difference {ddr:.4f} mm (accepted <= 0.02 mm): "
+          f"{'PASS' if ddr <= 0.02 else 'FAIL'}")
+    if math.isfinite(mf) and math.isfinite(ma):
+        rel = abs(ma - mf) / mf
+        print(f"  mileage to a {args.depth_mm:g} mm deepest wear: fixed {mf / 1e3:.1f} km, adaptive "
+              f"{ma / 1e3:.1f} km, {100 * rel:.2f} % (accepted <= 2 %): {'PASS' if rel <= 0.02 else 'FAIL'}")
+    else:
+        print(f"  the deepest wear does not reach {args.depth_mm:g} mm within {args.km:g} km "
+              f"(fixed {pf[-1] * 1e3:.4f} mm, adaptive {pa[-1] * 1e3:.4f} mm): give a smaller --depth-mm")
+    return 0
+
+
+def _tread_cv(depth_mean, y) -> float:
+    sel = (y >= -0.020) & (y <= 0.040)
+    d = depth_mean[sel]
+    d = d[d > 0.1 * d.max()] if d.max() > 0 else d
+    return float(np.std(d) / np.mean(d)) if d.size and np.mean(d) > 0 else math.nan
+
+
+def summary(args) -> int:
+    import railwear
+
+    for path in args.results:
+        r = railwear.open_result(path)
+        print(f"{r.meta.case_name}: {r.meta.status}, {r.meta.mileage_m / 1e3:.1f} km in {r.meta.n_iterations} "
+              f"steps ({' + '.join(r.meta.legs)}), wall {r.meta.wall_time_s:.0f} s")
+        M = r.profiles.mileage_m
+        for m in sorted(r.profiles_at or {}):
+            j = int(np.argmin(np.abs(M - m)))
+            cum = r.wear.depth[:j].sum(axis=0).mean(axis=0)
+            fl, rc = r.profiles.flange_depth[j].mean(), r.profiles.rolling_circle_depth[j].mean()
+            f = r.profiles.flange[j] * 1e3
+            print(f"  at {m / 1e3:g} km: mean wear depth at the flange {fl * 1e3:.4f} mm, at the rolling circle "
+                  f"{rc * 1e3:.4f} mm (flange / tread {fl / rc if rc > 0 else math.nan:.2f}), tread wear "
+                  f"CV {_tread_cv(cum, r.y):.2f}; Sh {f[:, 0].mean():.3f} (max {f[:, 0].max():.3f}), "
+                  f"Sd {f[:, 1].mean():.3f} (min {f[:, 1].min():.3f}), qR {f[:, 2].mean():.3f} "
+                  f"(min {f[:, 2].min():.3f}) mm")
+        if r.limits is not None and r.limits.first_limit:
+            print(f"  first EN 15313 limit [A]: {r.limits.first_limit} on {r.limits.first_wheel} at "
+                  f"{r.limits.first_mileage_m / 1e3:.1f} km")
+        elif r.limits is not None:
+            print("  no EN 15313 limit reached")
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("accuracy", help="adaptive against fixed depth step")
+    a.add_argument("case", type=Path)
+    a.add_argument("--km", type=float, default=2000.0)
+    a.add_argument("--depth-mm", type=float, default=0.1)
+    a.add_argument("--stretch", default=None, metavar="S0:S1")
+    a.add_argument("--out", default=None)
+    a.set_defaults(func=accuracy)
+    s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
+    s.add_argument("results", type=Path, nargs="+")
+    s.set_defaults(func=summary)
+    args = p.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
