@@ -22,6 +22,12 @@ Every problem (TOML syntax, unknown key, wrong type, out-of-range value, bad enu
 raises :class:`ConfigError` before any simulation, and its text is ONE line
 ``<file>: <key.path>: <reason>`` (the CLI prefixes ``ConfigError: ``).
 
+Long-term wear (issue 19): ``[traffic] legs`` (the traffic cycle: direction along the line file's
+chainage and load state per leg), ``[wear] until = "reprofile"`` with ``[wear.limits]`` (EN 15313,
+assumed values) and ``max_mileage_km``, ``step_control = "adaptive"``, ``[output] profiles_at_km``
+and ``checkpoint``; ``case.traffic.legs`` is always set (from [traffic], ``round_trip`` or the one
+leg of ``line.direction``).
+
 Relative file paths in a case (``line.file``, ``wheel.file``, ``wheel.per_wheel.*``,
 ``rail.file``) resolve against the folder of the case file; ``output.folder`` resolves against the
 current directory at run time (NOT the case file's folder).
@@ -89,6 +95,10 @@ DEFAULT_MAX_MILEAGE_KM = 300000.0
 DEFAULT_STEP_MAX_MM = 0.05
 DEFAULT_STEP_GROWTH = 1.5
 DEFAULT_STEP_CHANGE_TOLERANCE = 0.2
+#: an override of wear.until / wear.step_control drops the keys that do not apply to the new value
+#: (unless the same override sets them)
+_DROPPED_BY = {("until", "reprofile"): ("mileage_km", "trips"), ("until", "mileage"): ("max_mileage_km",),
+               ("step_control", "fixed"): ("step_max_mm", "step_growth", "step_change_tolerance")}
 #: groups of keys of which at most one may be given; an override of one drops the others
 _EXCLUSIVE = (("wheel", ("profile", "a", "file")), ("wear", ("mileage_km", "trips")))
 
@@ -1095,7 +1105,9 @@ class Case:
         ``{"vehicle.k_outer_kN_per_m": 600, "wheel.a": 1.03, "wear.trips": 3}`` — paths and units
         are those of the case file. A value ``None`` removes the key (back to its default). Setting
         one of the exclusive keys wheel.profile / wheel.a / wheel.file (or wear.mileage_km /
-        wear.trips) drops the others of its group. Relative paths resolve against the case file's
+        wear.trips) drops the others of its group; wear.until = "reprofile" drops mileage_km and
+        trips, "mileage" drops max_mileage_km, wear.step_control = "fixed" drops the adaptive
+        step's keys (unless the same override sets them). Relative paths resolve against the case file's
         folder. Raises :class:`ConfigError` (key path of the override, "(override)" in the reason).
         """
         data = _dump(self.raw)
@@ -1118,6 +1130,10 @@ class Case:
                     for other in group:
                         if other != leaf:
                             node.pop(other, None)
+            if len(keys) == 2 and keys[0] == "wear" and (leaf, value) in _DROPPED_BY:
+                for other in _DROPPED_BY[(leaf, value)]:
+                    if f"wear.{other}" not in dotted:
+                        node.pop(other, None)
             if value is None:
                 node.pop(leaf, None)
             else:

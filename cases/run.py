@@ -130,8 +130,12 @@ class PassProgress:
     The description shows the iteration (and the expected number once a wear step is known), the
     postfix the mileage so far."""
 
-    def __init__(self, name: str, mileage: float, bar=None, callback=None, every: float = 10.0):
+    def __init__(self, name: str, mileage: float, bar=None, callback=None, every: float = 10.0,
+                 open_ended: bool = False):
+        """``open_ended``: the run stops at a limit, ``mileage`` is only its cap (no expected
+        number of iterations is shown)."""
         self.name, self.mileage, self.bar, self.callback, self.every = name, mileage, bar, callback, every
+        self.open_ended = open_ended
         self.iteration, self.expected, self.direction = 0, None, "forward"
         self.done = 0.0                     # mileage after the last finished iteration [m]
         self.s_first, self.length, self._last = 0.0, 1.0, -math.inf
@@ -145,7 +149,7 @@ class PassProgress:
             it = f"it {iteration}" + (f"/{self.expected}" if self.expected else "")
             self.bar.reset(total=round(self.length / 1e3, 3))
             self.bar.set_description_str(f"{self.name} {it} {leg or direction}", refresh=False)
-            self.bar.set_postfix_str(f"mileage {self.done / 1e3:.2f}/{self.mileage / 1e3:.2f} km", refresh=False)
+            self.bar.set_postfix_str(self._mileage_text(self.done), refresh=False)
             self.bar.refresh()
         self.update(s_first)
 
@@ -164,9 +168,15 @@ class PassProgress:
         """After an iteration: the mileage reached and the expected number of iterations."""
         self.done = mileage
         remaining = max(self.mileage - mileage, 0.0)
-        self.expected = self.iteration + (math.ceil(remaining / step_distance - 1e-9) if step_distance > 0 else 0)
+        if not self.open_ended:
+            self.expected = self.iteration + (math.ceil(remaining / step_distance - 1e-9) if step_distance > 0 else 0)
         if self.bar is not None:
-            self.bar.set_postfix_str(f"mileage {mileage / 1e3:.2f}/{self.mileage / 1e3:.2f} km")
+            self.bar.set_postfix_str(self._mileage_text(mileage))
+
+    def _mileage_text(self, mileage: float) -> str:
+        if self.open_ended:
+            return f"mileage {mileage / 1e3:.2f} km (to the first limit)"
+        return f"mileage {mileage / 1e3:.2f}/{self.mileage / 1e3:.2f} km"
 
 
 def _thin_copy(samples, thin: int):
@@ -285,7 +295,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         bar = tqdm(total=round(stretch_len / 1e3, 3), unit="km", desc=f"{case.name}", dynamic_ncols=True,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| km {n:.2f}/{total:.2f} "
                               "[{elapsed}<{remaining}]{postfix}")
-    pp = PassProgress(case.name, mileage, bar, progress)
+    pp = PassProgress(case.name, mileage, bar, progress, open_ended=case.wear.until == "reprofile")
     state = {"iteration": 0, "thinned": None, "retried": [], "leg": 0, "wall_before": 0.0}
     thin = case.output.thin_samples
     cp_path = checkpoint_path(out, case.name)

@@ -725,3 +725,16 @@ def test_bad_legs_and_long_term_keys_one_line(folder, legs, wear, line, key, rea
     with pytest.raises(ConfigError) as ei:
         _legs(folder, legs, wear, line)
     assert reason in assert_one_line(ei.value, folder / "c.toml", key)
+
+
+def test_overriding_until_and_step_control_drops_the_keys_that_no_longer_apply(folder):
+    c = parse(with_key(BASE, "wear.trips", 3), folder)
+    r = c.with_overrides({"wear.until": "reprofile"})               # trips would be refused
+    assert r.wear.until == "reprofile" and r.wear.trips is None and r.wear.max_mileage == pytest.approx(3e8)
+    r2 = r.with_overrides({"wear.until": "mileage", "wear.mileage_km": 100.0})
+    assert r2.wear.mileage == pytest.approx(1e5) and r2.wear.max_mileage is None
+    a = c.with_overrides({"wear.step_control": "adaptive", "wear.step_max_mm": 0.04})
+    f = a.with_overrides({"wear.step_control": "fixed"})
+    assert f.wear.step_control == "fixed" and "step_max_mm" not in f.to_toml()
+    with pytest.raises(ConfigError, match="wear.trips"):             # the same override sets it: refused
+        c.with_overrides({"wear.until": "reprofile", "wear.trips": 2})
