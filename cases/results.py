@@ -37,7 +37,7 @@ dimension scales). Layout (format_version 1, SI, units as ``unit`` attributes)::
                source, first_mileage_m (NaN: none), first_wheel, first_limit ("" : none)
     output_profiles/mileage_m, iteration (k): the [output] profiles_at_km reached, and the
                iteration whose profiles (iterations/dr) they are
-    samples/             the contact samples of the last iteration, thinned (wear.samples
+    samples/             the contact samples of the last iteration (of its last traffic leg), thinned (wear.samples
                          layout; time (sample) is a scale, wheel and samples/patch attached)
     history/             failed runs only: the dynamics of the failed iteration up to the
                          failure — time (scale) [s], s [m], speed [m/s], drive_force [N],
