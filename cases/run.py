@@ -355,7 +355,9 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
             runr = simulate_stretch(sim_profiles, rail, track, speed, wg_leg, **kw)
         pp.update(s_last)
         for h, message, s_from, s_to, h_used in runr.retried:
-            state["retried"].append(f"iteration {state['iteration'] + 1} {leg.label}: {message} at "
+            # "forward" as before for a one-leg cycle; a cycle's legs by direction and load
+            what = leg.label if n_legs > 1 else direction
+            state["retried"].append(f"iteration {state['iteration'] + 1} {what}: {message} at "
                                     f"{h * 1e3:g} ms; s = {s_from:.0f}–{s_to:.0f} m ran again at {h_used * 1e3:g} ms")
         samples = runr.samples
         del runr            # the run's record: only the samples are kept (views of its fields)
