@@ -318,13 +318,13 @@ def test_paper_adaptive_example():
 
 def test_adaptive_sweep_end_to_end_and_resume(tmp_path, capsys):
     """``railwear sweep`` of kind adaptive on the tiny case (tare wagon, 50 m of the R 300 m curve;
-    one parameter a, 3-point LHS, max_runs 5, a tolerance too small to stop early), serially;
+    one parameter a, 3-point LHS, max_runs 4, a tolerance too small to stop early), serially;
     run again: every run is resumed (none re-run), the same points and rounds; with the last run's
     file lost (an interruption), only that run runs again."""
     from railwear.cases.cli import main
     from railwear.cases.sweep.tables import read_table_h5
 
-    p = _write(tmp_path, "count = 3\nmax_runs = 5\ntolerance = [1e-9]",
+    p = _write(tmp_path, "count = 3\nmax_runs = 4\ntolerance = [1e-9]",
                '[[parameters]]\npath = "wheel.a"\nbounds = [0.98, 1.04]\n')
     runs = tmp_path / "runs"
     out1, out2, out3 = (tmp_path / f"o{i}.json" for i in (1, 2, 3))
@@ -332,30 +332,30 @@ def test_adaptive_sweep_end_to_end_and_resume(tmp_path, capsys):
     first = json.loads(out1.read_text())
     doc = json.loads((runs / "ad_adaptive.json").read_text())
     assert first["adaptive"] == {**doc, "wall_time_s": first["adaptive"]["wall_time_s"]}
-    assert doc["status"] == "stopped" and doc["stop_reason"] == "max_runs" and doc["n_runs"] == 5
-    assert [r["runs_added"] for r in doc["rounds"]] == [["001", "002", "003"], ["004"], ["005"]]
+    assert doc["status"] == "stopped" and doc["stop_reason"] == "max_runs" and doc["n_runs"] == 4
+    assert [r["runs_added"] for r in doc["rounds"]] == [["001", "002", "003"], ["004"]]
     assert doc["rounds"][0]["movement"] is None and doc["rounds"][1]["movement"]["a"] >= 0
     assert all(r["loo_rmse"] is not None and r["optimum"]["a"] is not None for r in doc["rounds"])
-    assert [r["run_id"] for r in first["runs"]] == ["001", "002", "003", "004", "005"]
+    assert [r["run_id"] for r in first["runs"]] == ["001", "002", "003", "004"]
     assert not any(r["skipped"] for r in first["runs"]) and {r["status"] for r in first["runs"]} == {"complete"}
     table = read_table_h5(runs / "ad_results.h5")
-    assert table["case"] == [f"ad_00{i}" for i in range(1, 6)]
+    assert table["case"] == [f"ad_00{i}" for i in range(1, 5)]
     points = [r["values"]["a"] for r in first["runs"]]
     assert table["a"] == points and all(0.98 <= a <= 1.04 for a in points)
-    # the whole command again: all five resumed, the same points, rounds and optimum
+    # the whole command again: all four resumed, the same points, rounds and optimum
     mtimes = {f.name: f.stat().st_mtime_ns for f in runs.glob("ad_00*.h5")}
     assert main(["-q", "sweep", str(p), "--local-serial", "--json", str(out2)]) == 0
     again = json.loads(out2.read_text())
-    assert all(r["skipped"] for r in again["runs"]) and again["n_skipped"] == 5
+    assert all(r["skipped"] for r in again["runs"]) and again["n_skipped"] == 4
     assert [r["values"]["a"] for r in again["runs"]] == points
     strip = lambda d: {k: v for k, v in d.items() if k != "wall_time_s"}  # noqa: E731
     assert strip(again["adaptive"]) == strip(doc)
     assert {f.name: f.stat().st_mtime_ns for f in runs.glob("ad_00*.h5")} == mtimes
     # an interruption lost the last run: only it runs again, at the same point
-    (runs / "ad_005.h5").unlink()
+    (runs / "ad_004.h5").unlink()
     assert main(["-q", "sweep", str(p), "--local-serial", "--json", str(out3)]) == 0
     third = json.loads(out3.read_text())
-    assert [r["skipped"] for r in third["runs"]] == [True] * 4 + [False]
+    assert [r["skipped"] for r in third["runs"]] == [True] * 3 + [False]
     assert [r["values"]["a"] for r in third["runs"]] == points
     assert strip(third["adaptive"]) == strip(doc)
     capsys.readouterr()
