@@ -76,6 +76,8 @@ def test_damage_anywhere_is_a_result_file_error(result_file, tmp_path, monkeypat
 
     monkeypatch.setattr(report, "plot_wear_depth", lambda *a, **k: None)    # reading only
     monkeypatch.setattr(report, "plot_profiles", lambda *a, **k: None)
+    monkeypatch.setattr(report, "plot_measures", lambda *a, **k: None)
+    monkeypatch.setattr(report, "plot_profiles_at", lambda *a, **k: None)
     data = result_file.read_bytes()
     rng = np.random.default_rng(18)
     refused = 0
