@@ -36,7 +36,7 @@ from railwear.wear.accumulate import WearSettings, accumulate_wear
 from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits, flange_measures
 from railwear.wear.limits import LIMIT_NAMES, limit_crossings, limits_reached
-from railwear.wear.measures import reference_depths, reference_points
+from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
 from railwear.wear.step_control import StepControl, next_depth_step, wear_rate_change
 from railwear.wear.update import update_profiles
@@ -233,12 +233,7 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
     new = profiles
     res = LoopResult(grid_y, np.stack([p.dr_at(grid_y) for p in profiles]), _measures(profiles),
                      legs=settings.legs, limits=settings.limits, stop_on=tuple(settings.stop_on))
-    points = []
-    for p in new:
-        try:
-            points.append(reference_points(p))
-        except WearError:
-            points.append((0.0, math.nan))
+    points = reference_points_of(new)
     state = LoopState(settings.delta_d)
     if resume is not None:
         iterations, current, state = resume

@@ -67,6 +67,18 @@ def normal_wear_depth(new: WheelProfile, worn: WheelProfile, y: float) -> float:
     return float(brentq(gap, 0.0, MAX_DEPTH, xtol=1e-12))
 
 
+def reference_points_of(profiles) -> list:
+    """:func:`reference_points` of each profile, ``(0, NaN)`` where the flange point cannot be
+    found (the depth there is then NaN)."""
+    points = []
+    for p in profiles:
+        try:
+            points.append(reference_points(p))
+        except WearError:
+            points.append((0.0, math.nan))
+    return points
+
+
 def reference_depths(new_profiles, worn_profiles, points=None) -> np.ndarray:
     """``(n_wheels, 2)`` wear depth [m] at the rolling circle and the flange point of each wheel
     (:data:`DEPTH_POINTS`); ``points`` (n_wheels, 2) lateral positions [m] from
@@ -76,12 +88,7 @@ def reference_depths(new_profiles, worn_profiles, points=None) -> np.ndarray:
     if len(new_profiles) != len(worn_profiles):
         raise WearError("profiles", f"{len(new_profiles)} new and {len(worn_profiles)} worn profiles")
     if points is None:
-        points = []
-        for p in new_profiles:
-            try:
-                points.append(reference_points(p))
-            except WearError:
-                points.append((0.0, math.nan))
+        points = reference_points_of(new_profiles)
     out = np.full((len(new_profiles), len(DEPTH_POINTS)), np.nan)
     for w, (new, worn) in enumerate(zip(new_profiles, worn_profiles)):
         for j, yp in enumerate(points[w]):
