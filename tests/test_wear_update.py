@@ -121,3 +121,21 @@ def test_update_profiles_end_to_end(prof, grid):
     assert len(up.profiles) == 8
     np.testing.assert_allclose(up.area, up.factor * wear_area(smooth_depth(d, grid), grid), rtol=1e-9)
     assert float(prof.dr_at(0.0) - up.profiles[7].dr_at(0.014)) > 0
+
+
+def test_update_profiles_cuts_a_step_to_the_mileage_left(prof, grid):
+    """max_distance shortens a step that would represent more mileage: the applied depth scales
+    with the mileage (wear linear in distance within a step), the area with it."""
+    y = grid.y
+    d = np.where(np.abs(y + 0.0) < 0.02, 1e-9 * (1.0 - (y / 0.02) ** 2), 0.0)
+    full = update_profiles([prof] * 8, np.tile(d, (8, 1)), [grid] * 8, distance=100.0, delta_d=1e-5)
+    cut = update_profiles([prof] * 8, np.tile(d, (8, 1)), [grid] * 8, distance=100.0, delta_d=1e-5,
+                          max_distance=0.3 * full.step_distance)
+    assert cut.step_distance == pytest.approx(0.3 * full.step_distance, rel=1e-12)
+    assert cut.depth.max() == pytest.approx(0.3e-5, rel=1e-12)
+    np.testing.assert_allclose(cut.area, 0.3 * full.area, rtol=1e-12)
+    same = update_profiles([prof] * 8, np.tile(d, (8, 1)), [grid] * 8, distance=100.0, delta_d=1e-5,
+                           max_distance=2.0 * full.step_distance)
+    assert same.step_distance == full.step_distance
+    with pytest.raises(WearError, match="max_distance"):
+        update_profiles([prof] * 8, np.tile(d, (8, 1)), [grid] * 8, distance=100.0, max_distance=0.0)

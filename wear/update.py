@@ -192,11 +192,15 @@ class ProfileUpdate:
 
 def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DEFAULT_DELTA_D,
                     window_fraction: float = DEFAULT_WINDOW_FRACTION, window: float | None = None,
-                    **worn_kw) -> ProfileUpdate:
+                    max_distance: float | None = None, **worn_kw) -> ProfileUpdate:
     """Smooth, scale to the depth step and apply the wear to each wheel.
 
     ``profiles`` one :class:`WheelProfile` per wheel, ``depth`` (n_wheels, n) [m] simulated over
-    ``distance`` [m], ``grids`` their :class:`ProfileGrid` objects (e.g. ``WearResult.grids``)."""
+    ``distance`` [m], ``grids`` their :class:`ProfileGrid` objects (e.g. ``WearResult.grids``).
+    ``max_distance`` [m]: the longest mileage the step may represent (the rest of the run); a step
+    of peak ``delta_d`` that would represent more is shortened to it, peak
+    ``delta_d · max_distance / D_step`` (the worn profiles are built once, for the step applied).
+    ``worn_kw`` go to :func:`worn_profile` (e.g. ``max_curvature_change``)."""
     profiles = list(profiles)
     grids = list(grids)
     d = _arr("depth", depth, 2)
@@ -205,6 +209,11 @@ def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DE
                                     f"{len(profiles)} profiles and {len(grids)} grids")
     sm = np.stack([smooth_depth(d[w], grids[w], window_fraction, window) for w in range(d.shape[0])])
     step = scale_to_step(sm, distance, delta_d)
+    if max_distance is not None:
+        if not (isinstance(max_distance, (int, float)) and math.isfinite(max_distance) and max_distance > 0):
+            raise WearError("max_distance", f"must be a distance > 0 m, got {max_distance!r}")
+        if step.distance > max_distance:
+            step = scale_to_step(sm, distance, delta_d * max_distance / step.distance)
     new = tuple(worn_profile(p, step.depth[w], grids[w], **worn_kw) for w, p in enumerate(profiles))
     area = np.array([step.depth[w] @ grids[w].dsigma for w in range(d.shape[0])])
     return ProfileUpdate(new, step.depth, step.distance, step.factor, area)
