@@ -302,7 +302,7 @@ def test_paper_adaptive_example():
     from railwear.cases.sweep.load import load_sweep
 
     sw = load_sweep(EXAMPLES / "paper_adaptive.toml")
-    assert sw.base_case == (EXAMPLES / "ruebeland_s1002.toml").resolve()
+    assert sw.base_case == (EXAMPLES / "ruebeland_study.toml").resolve()
     assert [p.bounds for p in sw.parameters] == [(0.94, 1.05), (298.0, 798.0)]
     st = adaptive_settings(sw)
     assert st == {"n_initial": 12, "criterion": "ei", "batch": 1, "tolerance": (0.002, 10.0), "max_runs": 40,

@@ -64,7 +64,8 @@ def test_paper_grid_expansion():
     assert [r.values["k_outer_kN_per_m"] for r in runs[:6]] == k
     assert runs[0].run_id == "001" and runs[-1].name == "paper_12x6_072"
     assert runs[7].overrides == {"wheel.a": 0.95, "vehicle.k_outer_kN_per_m": 398.0}
-    assert sw.base_case == (ROOT / "railwear" / "examples" / "ruebeland_s1002.toml").resolve()
+    assert sw.base_case == (ROOT / "railwear" / "examples" / "ruebeland_study.toml").resolve()
+    assert sw.checks is not None and sw.checks["stability"] is True    # the critical speed of every point
 
 
 def test_demo_sweep_and_overrides():
@@ -367,3 +368,19 @@ def test_sweep_design_checked_before_running(tmp_path, body, key, words):
     msg = str(err.value)
     assert "\n" not in msg and msg.startswith(f"{p}: {key}: "), msg
     assert words in msg
+
+
+def test_the_study_case_is_the_whole_line_case_with_one_pass_per_trip():
+    """ruebeland_study.toml (the base of paper_12x6 / paper_adaptive) differs from
+    ruebeland_s1002.toml in the wear step alone, so that the study's difference from the paper's
+    0.01 mm steps is the step's (benchmarks/bench_study_step.py); and its step is above the peak
+    depth of one trip on the line (0.035-0.045 mm), i.e. one dynamics pass per trip."""
+    import tomllib
+
+    ex = ROOT / "railwear" / "examples"
+    study = tomllib.loads((ex / "ruebeland_study.toml").read_text(encoding="utf-8"))
+    paper = tomllib.loads((ex / "ruebeland_s1002.toml").read_text(encoding="utf-8"))
+    assert study["wear"].pop("step_mm") >= 0.1
+    assert paper["wear"].get("step_mm", 0.01) == 0.01
+    study.pop("output"), paper.pop("output")
+    assert study == paper
