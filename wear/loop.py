@@ -210,17 +210,6 @@ def _conicity(conicity, profiles) -> np.ndarray:
     return np.asarray(conicity(profiles), dtype=float).reshape(4)
 
 
-def _step_reaches(depth, grids, distance: float, delta_d: float, window_fraction: float,
-                  remaining: float) -> bool:
-    """Whether a step of peak ``delta_d`` [m] of the smoothed ``depth`` (n_wheels, n) [m], run
-    over ``distance`` [m], represents at least the ``remaining`` mileage [m] (the step is then
-    shortened to it and is the last); as :func:`wear.update.update_profiles` scales it."""
-    from railwear.wear.update import smooth_depth
-
-    peak = max(float(np.max(smooth_depth(depth[w], grids[w], window_fraction))) for w in range(depth.shape[0]))
-    return peak > 0.0 and delta_d / peak * distance >= remaining * (1 - 1e-12)
-
-
 def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSettings | None = None,
               on_iteration=None, conicity=None, resume=None) -> LoopResult:
     """Run wear steps (module doc) from the 8 new ``profiles`` until a stop.
@@ -290,15 +279,11 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
                     end = min(end, s)
                     break
             delta_d = state.delta_d
-            # the curvature guard of worn_profile protects the next dynamics pass's contact
-            # geometry; the update that ends the run at its target is not run again, so it is
-            # applied as the smoothed wear gives it (a one-pass trip's 0.04 mm layer at the
-            # flange tip exceeds the guard that suits 0.01 mm steps)
-            last = end >= target * (1 - 1e-12) and _step_reaches(depth, grids, cycle, delta_d,
-                                                                 settings.window_fraction, end - mileage)
+            # a step that reaches the target ends the run: its update is not run again, so it is
+            # applied as the smoothed wear gives it (update_profiles ends_run; a one-pass trip's
+            # 0.04 mm layer at the flange tip exceeds the curvature guard that suits 0.01 mm steps)
             upd = update_profiles(profiles, depth, grids, cycle, delta_d, window_fraction=settings.window_fraction,
-                                  max_distance=end - mileage,
-                                  **({"max_curvature_change": math.inf} if last else {}))
+                                  max_distance=end - mileage, ends_run=end >= target * (1 - 1e-12))
             rate = upd.depth / upd.step_distance
             change = wear_rate_change(rate, state.rate) if state.rate is not None else math.nan
             nxt = delta_d if control is None else next_depth_step(delta_d, change, state.change, control,

@@ -192,7 +192,7 @@ class ProfileUpdate:
 
 def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DEFAULT_DELTA_D,
                     window_fraction: float = DEFAULT_WINDOW_FRACTION, window: float | None = None,
-                    max_distance: float | None = None, **worn_kw) -> ProfileUpdate:
+                    max_distance: float | None = None, ends_run: bool = False, **worn_kw) -> ProfileUpdate:
     """Smooth, scale to the depth step and apply the wear to each wheel.
 
     ``profiles`` one :class:`WheelProfile` per wheel, ``depth`` (n_wheels, n) [m] simulated over
@@ -200,7 +200,9 @@ def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DE
     ``max_distance`` [m]: the longest mileage the step may represent (the rest of the run); a step
     of peak ``delta_d`` that would represent more is shortened to it, peak
     ``delta_d · max_distance / D_step`` (the worn profiles are built once, for the step applied).
-    ``worn_kw`` go to :func:`worn_profile` (e.g. ``max_curvature_change``)."""
+    ``ends_run``: ``max_distance`` is the rest of the run, so a step cut to it is the run's last;
+    its profiles are not run again and are not held to the curvature guard (which protects the
+    next dynamics pass's contact geometry). ``worn_kw`` go to :func:`worn_profile`."""
     profiles = list(profiles)
     grids = list(grids)
     d = _arr("depth", depth, 2)
@@ -212,8 +214,11 @@ def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DE
     if max_distance is not None:
         if not (isinstance(max_distance, (int, float)) and math.isfinite(max_distance) and max_distance > 0):
             raise WearError("max_distance", f"must be a distance > 0 m, got {max_distance!r}")
-        if step.distance > max_distance:
-            step = scale_to_step(sm, distance, delta_d * max_distance / step.distance)
+        if step.distance >= max_distance * (1 - 1e-12):
+            if step.distance > max_distance:
+                step = scale_to_step(sm, distance, delta_d * max_distance / step.distance)
+            if ends_run:
+                worn_kw = {**worn_kw, "max_curvature_change": math.inf}
     new = tuple(worn_profile(p, step.depth[w], grids[w], **worn_kw) for w, p in enumerate(profiles))
     area = np.array([step.depth[w] @ grids[w].dsigma for w in range(d.shape[0])])
     return ProfileUpdate(new, step.depth, step.distance, step.factor, area)
