@@ -198,15 +198,68 @@ def run_twist(case, layout: ck.TwistLayout = ck.TwistLayout(), shims: str = "sta
 
 
 # ----------------------------------------------------------------------------------------------
+def restart_speed_kmh(v_start_kmh: float, failed_at_kmh: float | None, v_end_kmh: float,
+                      restart_step_kmh: float) -> float | None:
+    """The start speed [km/h] of the next attempt of a deceleration run that failed (derailed) at
+    ``failed_at_kmh``: ``restart_step_kmh`` below the lower of the start speed and the speed of
+    failure, or None when that is not above ``v_end_kmh + restart_step_kmh`` (too little speed
+    range left to find where a limit cycle dies out) or the failure speed is unknown.
+
+    Why a restart is sound: the deceleration method reads the critical speed where the limit
+    cycle dies out as the speed falls, so any start speed at which the wagon hunts gives the same
+    reading. A worn-profile wagon that hunts hard enough to climb its flange at 110 km/h (a
+    numerical derailment, not a critical speed) is started again lower, where it still hunts."""
+    if failed_at_kmh is None or not math.isfinite(failed_at_kmh):
+        return None
+    v = min(v_start_kmh, failed_at_kmh) - restart_step_kmh
+    return v if v > v_end_kmh + restart_step_kmh else None
+
+
 def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 30.0, deceleration: float = 0.2,
                   y0: float = 7e-3, hold: float = 150.0, sample_dt: float = 0.02, setup=None,
-                  v_max_kmh: float = 51.0, step: float | None = None) -> CheckResult:
+                  v_max_kmh: float = 51.0, step: float | None = None, restart_step_kmh: float = 10.0,
+                  max_restarts: int = 2) -> CheckResult:
     """Deceleration method (see the module doc); ``deceleration`` [m/s²], ``y0`` [m] the
     initial lateral offset of the whole vehicle (7 mm: with the Lenoir shoes sticking and damped,
     a 3 mm offset at 110 km/h starts no limit cycle, the model is bistable; 7 mm at 110 km/h and
     5 mm at 120 km/h both give 88.9 km/h for the tare S1002 wagon), ``hold`` [m] run at ``v_start`` first (the
     limit cycle needs ~2–4 s to grow from the 3 mm offset), ``step`` [s] the time step (default
-    ``min(case step, DYNAMIC_STEP_MAX)``)."""
+    ``min(case step, DYNAMIC_STEP_MAX)``).
+
+    A run that fails (derails while hunting, :class:`~wagon_model.errors.SimulationError`) is
+    started again ``restart_step_kmh`` lower (:func:`restart_speed_kmh`), at most
+    ``max_restarts`` times; the failed attempts are listed in ``values["restarts"]`` and the
+    reported ``v_start_kmh`` is the one of the attempt that gave the result. The wheel-lift limit
+    of a derailment is the case's ``solver.lift_limit``."""
+    if max_restarts < 0 or not restart_step_kmh > 0.0:
+        raise ValueError(f"run_stability: max_restarts must be ≥ 0 and restart_step_kmh > 0, got "
+                         f"{max_restarts} and {restart_step_kmh:g}")
+    t0 = time.perf_counter()
+    setup = setup or _setup(case)
+    restarts = []
+    while True:
+        res = _stability_attempt(case, v_start_kmh, v_end_kmh, deceleration, y0, hold, sample_dt, setup,
+                                 v_max_kmh, step)
+        v_next = restart_speed_kmh(v_start_kmh, res.values["failed_at_kmh"], v_end_kmh, restart_step_kmh)
+        if res.values["status"] == "complete" or len(restarts) >= max_restarts or v_next is None:
+            break
+        restarts.append({"v_start_kmh": v_start_kmh, "failed_at_kmh": res.values["failed_at_kmh"],
+                         "message": res.values["message"]})
+        v_start_kmh = v_next
+    res.values["restarts"] = restarts
+    if restarts and res.values["detection"] == "stable":
+        res.values["critical_speed_note"] += (f"; a start at {restarts[-1]['v_start_kmh']:g} km/h derailed "
+                                              "while hunting")
+    if restarts:
+        res.notes.append(f"restarted {len(restarts)}×: " + "; ".join(
+            f"from {r['v_start_kmh']:g} km/h failed at {r['failed_at_kmh']:.1f} km/h" for r in restarts))
+    res.wall_time = time.perf_counter() - t0
+    return res
+
+
+def _stability_attempt(case, v_start_kmh, v_end_kmh, deceleration, y0, hold, sample_dt, setup, v_max_kmh,
+                       step) -> CheckResult:
+    """One deceleration run of :func:`run_stability` from ``v_start_kmh``."""
     from railwear.contact.conicity import equivalent_conicity
     from railwear.wagon_model.errors import SimulationError
     from railwear.wagon_model.model import WagonModel
@@ -214,7 +267,7 @@ def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 30.0, dec
     from railwear.wagon_model.track import Track, straight
 
     t0 = time.perf_counter()
-    wg, tables = setup or _setup(case)
+    wg, tables = setup
     v0, v1 = v_start_kmh * KMH, v_end_kmh * KMH
     s_start = 20.0
     (sp_s, sp_v), dist = ck.deceleration_speed_profile(v0, v1, deceleration, s_start, hold=hold)
@@ -224,7 +277,7 @@ def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 30.0, dec
     duration = travel_time(sp_s, sp_v, s_start, s_stop)
     h = min(case.solver.step, DYNAMIC_STEP_MAX) if step is None else float(step)
     model = WagonModel(wg, tables, sample, (sp_s, sp_v), s_start=s_start, y0=y0, mu=case.contact.mu, step=h,
-                       spectral_radius=case.solver.spectral_radius)
+                       spectral_radius=case.solver.spectral_radius, lift_limit=case.solver.lift_limit)
     status, message = "complete", ""
     try:
         r = model.run(duration, sample_every=max(1, int(round(sample_dt / model.step))))
@@ -258,6 +311,8 @@ def run_stability(case, v_start_kmh: float = 110.0, v_end_kmh: float = 30.0, dec
         vc = v1 if status == "complete" else math.nan
     elif dec.status == "stable":
         vc = v0
+    if status != "complete" and dec.status != "found":    # failed before the limit cycle died out
+        vc = math.nan
     passed = bool(status == "complete" and dec.status != "unstable" and vc > v_max_kmh * KMH)
     values = {
         "profile": _profile_name(case), "load": case.vehicle.load,

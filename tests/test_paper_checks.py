@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from railwear.cases.checks import run_stability, run_track_shift
+from railwear.cases.checks import restart_speed_kmh, run_stability, run_track_shift
 from railwear.cases.config import load_case
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "railwear" / "examples"
@@ -38,3 +38,30 @@ def test_critical_speed_in_the_issue_range(s1002_tare):
     vc = r.values["critical_speed_kmh"]
     assert vc is not None and 75.0 <= vc <= 110.0, vc
     assert abs(vc - PAPER_CRITICAL_SPEED_KMH) < 10.0
+
+
+def test_restart_speed_of_a_derailed_deceleration_run():
+    """The next start is 10 km/h below the lower of the start speed and the speed of failure,
+    and there is none when too little speed range would be left above v_end."""
+    assert restart_speed_kmh(110.0, 110.0, 30.0, 10.0) == 100.0
+    assert restart_speed_kmh(110.0, 95.0, 30.0, 10.0) == 85.0        # failed while decelerating
+    assert restart_speed_kmh(50.0, 50.0, 30.0, 10.0) is None          # 40 km/h: ≤ v_end + step
+    assert restart_speed_kmh(110.0, None, 30.0, 10.0) is None
+
+
+def test_a_stability_check_that_derails_starts_again_lower(s1002_tare):
+    """A wheel-lift limit of 0.5 mm makes every start derail within 0.02 s (the 7 mm offset puts
+    the leading wheelset on its flange): the check starts again at 100 and 90 km/h, lists the
+    two failed starts, then fails with no critical speed; with max_restarts = 0 it fails at once."""
+    case = s1002_tare.with_overrides({"solver.lift_limit_mm": 0.5})
+    kw = {"v_start_kmh": 110.0, "v_end_kmh": 60.0, "deceleration": 2.0, "hold": 20.0}
+    r = run_stability(case, **kw)
+    v = r.values
+    assert v["status"] == "failed" and v["critical_speed_kmh"] is None
+    assert [x["v_start_kmh"] for x in v["restarts"]] == [110.0, 100.0] and v["v_start_kmh"] == 90.0
+    assert all("DerailmentError" in x["message"] for x in v["restarts"])
+    assert any("restarted 2×" in n for n in r.notes)
+    r0 = run_stability(case, max_restarts=0, **kw)
+    assert r0.values["restarts"] == [] and r0.values["v_start_kmh"] == 110.0
+    with pytest.raises(ValueError, match="max_restarts"):
+        run_stability(case, max_restarts=-1, **kw)

@@ -315,6 +315,11 @@ class ChecksSection(BaseModel):
     hold_m: float = Field(150.0, ge=0.0, description="Distance run at v_start first [m]; default 150.")
     y0_mm: float = Field(7.0, ge=0.0, le=10.0, description="Initial lateral offset [mm]; default 7 "
                          "(3 mm starts no limit cycle on the bistable empty wagon).")
+    restart_step_kmh: float = Field(10.0, gt=0.0, le=50.0, description="A check that derails while hunting "
+                                    "starts again this much below the lower of its start speed and "
+                                    "the speed of failure [km/h]; default 10.")
+    max_restarts: int = Field(2, ge=0, le=10, description="Restarts of a check that derails; default 2 "
+                              "(0: a derailment fails the run).")
 
     @model_validator(mode="after")
     def _speeds(self) -> "ChecksSection":
@@ -326,7 +331,8 @@ class ChecksSection(BaseModel):
     def stability_kwargs(self) -> dict:
         """Keyword arguments of :func:`cases.checks.run_stability` (SI where it wants SI)."""
         return {"v_start_kmh": self.v_start_kmh, "v_end_kmh": self.v_end_kmh,
-                "deceleration": self.deceleration, "hold": self.hold_m, "y0": self.y0_mm * 1e-3}
+                "deceleration": self.deceleration, "hold": self.hold_m, "y0": self.y0_mm * 1e-3,
+                "restart_step_kmh": self.restart_step_kmh, "max_restarts": self.max_restarts}
 
 
 class ExecutionSection(BaseModel):
