@@ -248,12 +248,18 @@ def _str(v) -> str:
 # mappings → sub-groups); None is stored as the attribute value "None" in ``none_keys``
 # ----------------------------------------------------------------------------------------------
 def write_mapping(group, mapping: dict) -> None:
-    """Write a (nested) dict of numbers, strings, bools, None and lists into ``group``."""
+    """Write a (nested) dict of numbers, strings, bools, None and lists (of values, or of dicts:
+    one sub-group per item) into ``group``."""
     nones = []
     for key, v in mapping.items():
         key = str(key)
         if isinstance(v, dict):
             write_mapping(group.create_group(key), v)
+        elif isinstance(v, (list, tuple)) and v and all(isinstance(x, dict) for x in v):
+            sub = group.create_group(key)          # a list of records: sub-groups "0", "1", …
+            sub.attrs["list_of_mappings"] = np.bool_(True)
+            for i, x in enumerate(v):
+                write_mapping(sub.create_group(str(i)), x)
         elif v is None:
             nones.append(key)
         elif isinstance(v, (bool, np.bool_)):
@@ -286,7 +292,10 @@ def _list_array(v) -> np.ndarray:
 
 
 def read_mapping(group) -> dict:
-    """The dict written by :func:`write_mapping` (arrays as numpy arrays, strings as lists)."""
+    """The dict written by :func:`write_mapping` (arrays as numpy arrays, strings as lists, a list
+    of dicts as a list of dicts)."""
+    if group.attrs.get("list_of_mappings", False):
+        return [read_mapping(group[str(i)]) for i in range(len(group))]
     out = {}
     nones = set(strings(group.attrs["none_keys"])) if "none_keys" in group.attrs else set()
     for k, v in group.attrs.items():

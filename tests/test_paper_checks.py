@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from railwear.cases.checks import restart_speed_kmh, run_stability, run_track_shift
+from railwear.cases.checks import read_hdf5, restart_speed_kmh, run_stability, run_track_shift, write_hdf5
 from railwear.cases.config import load_case
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "railwear" / "examples"
@@ -49,7 +49,7 @@ def test_restart_speed_of_a_derailed_deceleration_run():
     assert restart_speed_kmh(110.0, None, 30.0, 10.0) is None
 
 
-def test_a_stability_check_that_derails_starts_again_lower(s1002_tare):
+def test_a_stability_check_that_derails_starts_again_lower(s1002_tare, tmp_path):
     """A wheel-lift limit of 0.5 mm makes every start derail within 0.02 s (the 7 mm offset puts
     the leading wheelset on its flange): the check starts again at 100 and 90 km/h, lists the
     two failed starts, then fails with no critical speed; with max_restarts = 0 it fails at once."""
@@ -61,6 +61,9 @@ def test_a_stability_check_that_derails_starts_again_lower(s1002_tare):
     assert [x["v_start_kmh"] for x in v["restarts"]] == [110.0, 100.0] and v["v_start_kmh"] == 90.0
     assert all("DerailmentError" in x["message"] for x in v["restarts"])
     assert any("restarted 2×" in n for n in r.notes)
+    write_hdf5(tmp_path / "check.h5", case, [r])                       # the restarts in the check file
+    back = read_hdf5(tmp_path / "check.h5")["stability"]["values"]["restarts"]
+    assert [x["v_start_kmh"] for x in back] == [110.0, 100.0]
     r0 = run_stability(case, max_restarts=0, **kw)
     assert r0.values["restarts"] == [] and r0.values["v_start_kmh"] == 110.0
     with pytest.raises(ValueError, match="max_restarts"):

@@ -282,7 +282,9 @@ def test_mapping_round_trip(tmp_path):
     """Structured metadata as groups/attributes/datasets, not JSON: what goes in comes out."""
     values = {"profile": "S1002", "speed_kmh": 5.0, "n": 3, "ok": True, "missing": None,
               "speeds_kmh": [5.0, 10.0], "with_gap": [1.0, None], "names": ["a", "b"],
-              "shims": {"front_mm": 2.0, "rear_mm": 0.0}, "nan": math.nan}
+              "shims": {"front_mm": 2.0, "rear_mm": 0.0}, "nan": math.nan,
+              "restarts": [{"v_start_kmh": 110.0, "message": "derailed"}, {"v_start_kmh": 100.0, "message": ""}],
+              "no_restarts": []}
     with rh5.create(tmp_path / "m.h5", "check") as f:
         rh5.write_mapping(f.create_group("values"), values)
     with rh5.open_file(tmp_path / "m.h5") as f:
@@ -291,6 +293,7 @@ def test_mapping_round_trip(tmp_path):
     assert back["speeds_kmh"].tolist() == [5.0, 10.0] and math.isnan(back["with_gap"][1])
     assert back["names"] == ["a", "b"] and back["shims"] == {"front_mm": 2.0, "rear_mm": 0.0}
     assert math.isnan(back["nan"])
+    assert back["restarts"] == values["restarts"] and len(back["no_restarts"]) == 0
 
 
 # ----------------------------------------------------------------------------------------------

@@ -151,6 +151,8 @@ points = [[0.95, "S1002"], [1.05, "S1002A103"]]
     ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[checks]\nstability = true\nv_end_kmh = 120.0',
      "checks.v_end_kmh", "must be below v_start_kmh"),
     ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[checks]\nstabilty = true', "checks.stabilty", "unknown key"),
+    ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[checks]\nstability = true\nmax_restarts = -1',
+     "checks.max_restarts", "greater than or equal to 0"),
     ('[[parameters]]\npath = "wheel.a"\nvalues = [1.0]\n[outputs]\nfields = ["critical_speed_kmh"]',
      "outputs.fields[0]", "[checks] stability = true"),
     # type errors in the case files' words (cases.validation, shared with the case schema)
