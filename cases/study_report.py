@@ -64,10 +64,20 @@ class StudyTable:
     columns: tuple[str, ...]
     cells: tuple[tuple[str, ...], ...]
     lines: tuple[int, ...]
+    #: the files of a joined table (:func:`join_study_tables`), each row's file, rows replaced
+    sources: tuple[Path, ...] = ()
+    row_sources: tuple[int, ...] = ()
+    replaced: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
-        return str(self.path)
+        return " + ".join(str(p) for p in self.sources) if len(self.sources) > 1 else str(self.path)
+
+    def where(self, i: int) -> str:
+        """Row ``i`` for a message: ``row N`` (its line), with its file in a joined table."""
+        if len(self.sources) > 1:
+            return f"{self.sources[self.row_sources[i]]}, row {self.lines[i]}"
+        return f"row {self.lines[i]}"
 
     @property
     def n_rows(self) -> int:
@@ -78,11 +88,11 @@ class StudyTable:
         return [row[j] for row in self.cells]
 
     def first_non_number(self, column: str) -> tuple[int, str] | None:
-        """``(line, cell)`` of the first cell of ``column`` that is not a number (empty cells are
-        missing values, not errors), None if every cell is."""
-        for line, cell in zip(self.lines, self.text(column)):
+        """``(line, cell, row index)`` of the first cell of ``column`` that is not a number (empty
+        cells are missing values, not errors), None if every cell is."""
+        for i, cell in enumerate(self.text(column)):
             if _number(cell) is None:
-                return line, cell
+                return self.lines[i], cell, i
         return None
 
     def is_numeric(self, column: str) -> bool:
@@ -93,8 +103,9 @@ class StudyTable:
         cell is not a number."""
         bad = self.first_non_number(column)
         if bad is not None:
-            raise ReportError(f"{self.name}: column {quote(column, 40)}, row {bad[0]}: "
-                              f"not a number: {quote(bad[1])}")
+            where = (f"{self.name}: column {quote(column, 40)}, row {bad[0]}" if len(self.sources) < 2 else
+                     f"{self.sources[self.row_sources[bad[2]]]}: column {quote(column, 40)}, row {bad[0]}")
+            raise ReportError(f"{where}: not a number: {quote(bad[1])}")
         return np.array([_number(c) for c in self.text(column)], dtype=float)
 
     @property
@@ -131,6 +142,51 @@ def read_study_table(path) -> StudyTable:
     if not rows:
         raise ReportError(f"{path}: no runs (the table has a header only)")
     return StudyTable(path, tuple(header), tuple(tuple(r) for r in rows), tuple(lines))
+
+
+def join_study_tables(tables) -> StudyTable:
+    """One table of a study run in parts (several sweeps, a rerun of some points): the rows of
+    ``tables`` in order, which must have the same columns in the same order (:class:`ReportError`
+    naming the file and the first column that differs).
+
+    A design point (equal parameter values, :func:`match_points`) that is in several tables keeps
+    one row: that of the last table where it is complete, else its last row. So a point that
+    failed in one sweep and was run again in another is taken from the rerun, and a rerun that
+    failed does not hide an earlier complete run. The replaced rows are listed in ``replaced``."""
+    tables = list(tables)
+    if len(tables) == 1:
+        return tables[0]
+    first = tables[0]
+    for t in tables[1:]:
+        if t.columns != first.columns:
+            j = next((j for j, (a, b) in enumerate(zip(t.columns, first.columns)) if a != b),
+                     min(len(t.columns), len(first.columns)))
+            mine = quote(t.columns[j], 40) if j < len(t.columns) else "(none)"
+            theirs = quote(first.columns[j], 40) if j < len(first.columns) else "(none)"
+            raise ReportError(f"{t.name}: its columns differ from those of {first.name}: column "
+                              f"{j + 1} is {mine}, not {theirs}; join only tables of the same sweep file shape")
+    cells, lines, src, ids = [], [], [], []
+    for k, t in enumerate(tables):
+        ok = t.complete()
+        for i in range(t.n_rows):
+            cells.append(t.cells[i]), lines.append(t.lines[i]), src.append(k)
+            ids.append((f"{t.path.name}: {t.run_ids()[i]}", bool(ok[i])))
+    joined = StudyTable(first.path, first.columns, tuple(cells), tuple(lines),
+                        tuple(t.path for t in tables), tuple(src))
+    params = [c for c in (_parameters_of(first.columns) or []) if joined.is_numeric(c)]
+    if not params:
+        return joined
+    X = np.column_stack([joined.numbers(c) for c in params])
+    keep = np.ones(len(cells), dtype=bool)
+    for i in range(len(cells)):
+        same = np.flatnonzero(np.all(np.abs(X - X[i]) <= MATCH_RTOL * np.maximum(np.abs(X), np.abs(X[i])),
+                                     axis=1))
+        best = max(same, key=lambda j: (ids[j][1], j))      # complete first, then the latest
+        keep[i] = best == i
+    rows = np.flatnonzero(keep)
+    return StudyTable(first.path, first.columns, tuple(cells[i] for i in rows), tuple(lines[i] for i in rows),
+                      tuple(t.path for t in tables), tuple(src[i] for i in rows),
+                      tuple(ids[i][0] for i in np.flatnonzero(~keep)))
 
 
 def _between(columns, first: str, last: str) -> list[str] | None:

@@ -253,3 +253,39 @@ def test_comparison_numbers_small_cases():
     assert (r["n_rising"], r["n_levels"], r["all"]) == (1, 2, False)
     rows = argmin_per_level(k, a, [1, 2, 3, 0.5, 2.5, 1])
     assert [(x["level"], x["argmin"]) for x in rows] == [(300, 2.0), (500, 1.0), (700, 2.0)]
+
+
+def test_a_study_run_in_parts_is_joined(study, tmp_path, capsys):
+    """Two tables of one study (a sweep and a second sweep that runs the failed point 005 again
+    and, failing, point 001): the report fits all 12 points, takes 005 from its rerun and keeps
+    001's earlier complete run; tables of another shape are refused in one line."""
+    rows = list(csv.reader(study["table"].open()))
+    header, body = rows[0], rows[1:]
+    part1, part2 = tmp_path / "p1_results.csv", tmp_path / "p2_results.csv"
+    a5, k5 = float(body[4][2]), float(body[4][3])
+    y5 = wear(a5, k5)
+    rerun = ["001", "p2_001", body[4][2], body[4][3], "complete", "", repr(y5), *[repr(0.25 * y5)] * 4,
+             "45.0", "2.5", "30.0", "p2_001.h5"]
+    refail = ["002", "p2_002", body[0][2], body[0][3], "failed", "DerailmentError: again", *[""] * 7,
+              "9.0", ""]
+    for path, part in ((part1, body[:6]), (part2, body[6:] + [rerun, refail])):
+        with path.open("w", newline="") as fh:
+            csv.writer(fh, lineterminator="\n").writerows([header, *part])
+    out = tmp_path / "joined"
+    so = io.StringIO()
+    with contextlib.redirect_stdout(so):
+        assert main(["report", str(part1), str(part2), "--out", str(out), "--constraint", "none"]) == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["tables"] == [str(part1), str(part2)]
+    assert (doc["n_runs"], doc["n_complete"], doc["n_failed"]) == (12, 12, 0)
+    assert any("2 row(s) left out" in w and "p1_results.csv: 005" in w and "p2_results.csv: 002" in w
+               for w in doc["warnings"]), doc["warnings"]
+    got = {(float(r["a"]), float(r["k_outer_kN_per_m"])): r for r in csv.DictReader((out / "results.csv").open())}
+    assert len(got) == 12 and got[(a5, k5)]["case"] == "p2_001"
+    assert got[(float(body[0][2]), float(body[0][3]))]["status"] == "complete"
+    assert doc["optimum"]["a"] == pytest.approx(1.02, abs=0.005)
+    other = tmp_path / "other_results.csv"
+    other.write_text(",".join(header[:6] + ["wear_total"] + header[7:]) + "\n" + ",".join(body[0]) + "\n")
+    capsys.readouterr()
+    rc, err = _bad([part1, other, "--out", tmp_path / "never"], capsys)
+    assert rc == 2 and err.count("\n") == 0 and "other_results.csv" in err and "'wear_total'" in err, err

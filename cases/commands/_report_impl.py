@@ -15,9 +15,9 @@ from railwear.cases.commands._common import check_json, report, write_json, wrot
 from railwear.cases.commands._surrogate_impl import parse_constraint
 from railwear.cases.commands.report import DEFAULT_CONSTRAINT
 from railwear.cases.study_report import (ReportError, StudyTable, argmin_per_level,
-                                         comparison_metrics, markdown_table, match_points,
-                                         monotone_rise, parameter_columns, read_study_table,
-                                         sibling_results, wall_time_stats)
+                                         comparison_metrics, join_study_tables, markdown_table,
+                                         match_points, monotone_rise, parameter_columns,
+                                         read_study_table, sibling_results, wall_time_stats)
 from railwear.errors import RailwearError, quote
 from railwear.surrogate import (KrigingSurrogate, ResultsTable, SurrogateError,
                                 constrained_minimum, point_arrays, read_table, resolve_column,
@@ -39,7 +39,7 @@ def _numeric_column(table: StudyTable, name: str, role: str) -> str:
     col = resolve_column(name, table.columns, source=table.name, role=role)
     bad = table.first_non_number(col)
     if bad is not None:
-        raise ReportError(f"{table.name}: {role} '{col}' is not numeric (row {bad[0]}: "
+        raise ReportError(f"{table.name}: {role} '{col}' is not numeric ({table.where(bad[2])}: "
                           f"{quote(bad[1])})")
     return col
 
@@ -272,7 +272,8 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out)
     check_writable(out_dir, folder=True, what="--out")
     check_json(args, creates=out_dir)
-    table = read_study_table(args.results)
+    paths = args.results if isinstance(args.results, (list, tuple)) else [args.results]
+    table = join_study_tables([read_study_table(p) for p in paths])
     in_names, inputs_from = _inputs(table, args.inputs)
     out_name = _numeric_column(table, args.output, "output column")
     if out_name in in_names:
@@ -305,6 +306,10 @@ def run(args: argparse.Namespace) -> int:
                               f"study's input box ({box}): nothing to compare")
 
     notes: list[str] = []
+    if table.replaced:
+        notes.append(f"{len(table.replaced)} row(s) left out for another run of the same point "
+                     f"(the last complete one is kept): "
+                     + ", ".join(table.replaced))
     if failed:
         notes.append(f"{len(failed)} of {n} runs failed and are not in the fit: "
                      + ", ".join(f["run_id"] for f in failed))
@@ -406,7 +411,8 @@ def run(args: argparse.Namespace) -> int:
             log.warning("warning: %s", notes[-1])
 
     doc = {
-        "table": table.name, "inputs": in_names, "inputs_from": inputs_from, "output": out_name,
+        "table": table.name, "tables": [str(p) for p in (table.sources or (table.path,))],
+        "inputs": in_names, "inputs_from": inputs_from, "output": out_name,
         "n_runs": n, "n_complete": n_ok, "n_failed": len(failed),
         "failed_run_ids": [f_["run_id"] for f_ in failed], "failed_runs": failed,
         "constraint": con_doc, "constraint_note": con_note,

@@ -3,11 +3,13 @@ optimum and, with ``--reference``, the comparison with a reference table — in 
 
 ::
 
-    railwear report RESULTS.csv --out DIR [--inputs a,k_outer_kN_per_m] \\
+    railwear report RESULTS.csv [MORE.csv ...] --out DIR [--inputs a,k_outer_kN_per_m] \\
         [--output total_wear_area_mm2] [--constraint "critical_speed_kmh>=61" | none] \\
         [--reference TABLE.csv [--reference-output COLUMN]] [--json PATH|-]
 
 RESULTS.csv is a sweep's ``<sweep>_results.csv`` (or its numbers-only ``<sweep>_surrogate.csv``).
+Several tables with the same columns (a study run in parts, or some points run again) are joined
+into one; a design point in several of them keeps the row of the last table where it is complete.
 The inputs default to the sweep's parameter columns (those between ``case`` and ``status``; for a
 ``_surrogate.csv`` those of the ``_results.csv`` beside it), the output to total_wear_area_mm2;
 the constraint critical_speed_kmh>=61 applies by default when the table has that column
@@ -49,8 +51,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=(__doc__.split("::")[0].strip() + "\n\n"
                      + __doc__.split("::")[1].strip().split("\n\n", 1)[1]).replace("``", ""),
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("results", type=Path, metavar="RESULTS.csv",
-                   help="a sweep's <sweep>_results.csv (or <sweep>_surrogate.csv)")
+    p.add_argument("results", type=Path, metavar="RESULTS.csv", nargs="+",
+                   help="a sweep's <sweep>_results.csv (or <sweep>_surrogate.csv); several tables of "
+                        "one study run in parts are joined (a point in several: its last complete row)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for the report (created)")
     p.add_argument("--inputs", type=_names, default=None, metavar="COL,COL",
