@@ -24,8 +24,11 @@ demo: $(STAMP)
 geometry: $(STAMP)
 	$(BIN)/railwear geometry --wheel S1002 --rail 60E1 --inclination 1/40 --out out
 
+# one pytest worker per core (pytest-xdist), whole test files per worker so that module fixtures are
+# built once; TEST_WORKERS=0 runs the suite in this one process
+TEST_WORKERS ?= auto
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -261,7 +261,7 @@ BAD = [
 
 
 @pytest.mark.parametrize("dotted, value, key, reason", BAD,
-                         ids=[f"{b[0]}={b[1]!r}"[:60] for b in BAD])
+                         ids=[(f"{b[0]}=<deleted>" if b[1] is _DELETE else f"{b[0]}={b[1]!r}")[:60] for b in BAD])
 def test_bad_value_one_line(folder, dotted, value, key, reason):
     path = folder / "c.toml"
     with pytest.raises(ConfigError) as ei:
