@@ -162,7 +162,8 @@ def test_signal_to_a_sweep_after_one_point_then_resume(tmp_path, capsys, sig):
     sw = _sweep_file(tmp_path)
     runs = tmp_path / "runs"
     p = _start(["-q", "sweep", str(sw), "--local-serial"])
-    _wait_for_file(runs / "sw_001.h5", p)
+    # SIGKILL once the table is there: it is written after every run, so it outlives the kill
+    _wait_for_file(runs / ("sw_001.h5" if sig == signal.SIGINT else "sw_results.csv"), p)
     first = (runs / "sw_001.h5").stat().st_mtime_ns
     os.killpg(p.pid, sig)
     _, err = p.communicate(timeout=TIMEOUT)
@@ -174,6 +175,8 @@ def test_signal_to_a_sweep_after_one_point_then_resume(tmp_path, capsys, sig):
         assert all(r["status"] == "complete" and Path(r["result_file"]).is_file() for r in rows)
     else:
         assert p.returncode == -signal.SIGKILL
+        rows = _table(runs)
+        assert rows and rows[0]["case"] == "sw_001" and rows[0]["status"] == "complete", rows
     done = [n for n in entries(runs) if n.startswith("sw_0") and n.endswith(".h5")]
     _resume(sw, runs, done, first, 3, capsys)
 

@@ -201,7 +201,14 @@ fields = ["total_wear_area_mm2", "wear_area_mm2.1L", "mileage_km"]
 def serial_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("serial")
     sw = load_sweep(_sweep(tmp, GRID))
-    res = run_sweep(sw, serial=True, progress=False)
+    tables_seen = []       # the results table as it stands when each run arrives
+
+    def seen(rec):
+        lines = sw.table_paths()[0].read_text().splitlines()
+        tables_seen.append([line.split(",")[1] for line in lines[1:]])
+
+    res = run_sweep(sw, serial=True, progress=False, on_record=seen)
+    res.tables_seen = tables_seen
     return sw, res
 
 
@@ -228,6 +235,8 @@ def test_serial_sweep_table(serial_run):
     assert t.data.shape == (2, 4)
     for r in res.records:
         assert Path(r.result_file) == sw.folder_abs() / f"{r.spec.name}.h5"
+    # the table is written after every run, not only at the end: a killed sweep keeps its rows
+    assert res.tables_seen == [["sw_001"], ["sw_001", "sw_002"]]
 
 
 def test_resume_repeats_only_the_lost_run(serial_run):

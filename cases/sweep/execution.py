@@ -36,7 +36,8 @@ Resume (default on, ``--no-resume`` to rerun everything): a run whose result fil
 root attribute ``status = "complete"`` **and** whose stored case echo equals the case of this run
 is skipped and its row rebuilt from the file; a run that failed, is missing or is stale (the sweep
 file changed the run's values) runs again. An interrupted sweep loses only the runs in progress
-(result files are written atomically).
+(result files are written atomically), and its tables hold every run done: they are written
+again after each run, not only at the end.
 
 Checks (``[checks] stability = true``): after its wear run, each run's case (its profiles and
 springs, with ``checks.load``) goes through :func:`cases.checks.run_stability`; the critical
@@ -458,7 +459,9 @@ def run_specs(sweep: Sweep, specs: list[RunSpec], runner: Runner, records: dict[
     """Run (or resume) the runs ``specs`` of ``sweep`` on ``runner``: a run whose result file is
     complete and matches it is taken from that file (``skipped``), the others run. Every record
     goes into ``records`` (by run index) as it arrives, so that an interrupted batch keeps the
-    runs done; ``on_record`` is called for each run that ran. Returns the records in ``specs``
+    runs done, and the sweep's tables are written again after every run that ran (atomically,
+    every record so far in run order: a sweep that is killed, even with SIGKILL, leaves the table
+    of its runs done); ``on_record`` is then called for the run. Returns the records in ``specs``
     order."""
     todo: list[RunSpec] = []
     n_resumed = 0
@@ -480,6 +483,7 @@ def run_specs(sweep: Sweep, specs: list[RunSpec], runner: Runner, records: dict[
             bar.update(1)
             if nf:
                 bar.set_postfix_str(f"{nf} failed", refresh=True)
+        write_tables(sweep, [records[i] for i in sorted(records)])
         if on_record is not None:
             on_record(rec)
 
