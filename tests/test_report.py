@@ -277,6 +277,7 @@ def test_a_study_run_in_parts_is_joined(study, tmp_path, capsys):
         assert main(["report", str(part1), str(part2), "--out", str(out), "--constraint", "none"]) == 0
     doc = json.loads((out / "report.json").read_text())
     assert doc["tables"] == [str(part1), str(part2)]
+    assert doc["table"] == f"{part1} + {part2}"
     assert (doc["n_runs"], doc["n_complete"], doc["n_failed"]) == (12, 12, 0)
     assert any("2 row(s) left out" in w and "p1_results.csv: 005" in w and "p2_results.csv: 002" in w
                for w in doc["warnings"]), doc["warnings"]

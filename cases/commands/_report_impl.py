@@ -404,7 +404,8 @@ def run(args: argparse.Namespace) -> int:
 
             plot_comparison(Pc, study, rc, in_names, out_name, ref_out, pred,
                             out_dir / "comparison.png",
-                            title=f"{table.path.name} vs {Path(rtable.name).name}")
+                            title=f"{' + '.join(q.name for q in (table.sources or (table.path,)))} vs "
+                                  f"{Path(rtable.name).name}")
             files.append(str(out_dir / "comparison.png"))
         else:
             notes.append(f"comparison.png is drawn for 1 or 2 inputs, the study has {d}")
