@@ -28,7 +28,7 @@ geometry: $(STAMP)
 # built once; TEST_WORKERS=0 runs the suite in this one process
 TEST_WORKERS ?= auto
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -12,6 +12,8 @@ outcomes are printed at the end.
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from pathlib import Path
 
 import pytest
@@ -54,3 +56,22 @@ def pytest_terminal_summary(terminalreporter):
     for fmt, counts in stats.items():
         outcomes = ", ".join(f"{k} {v}" for k, v in counts.most_common())
         terminalreporter.write_line(f"{fmt:8s} {sum(counts.values()):6d} examples: {outcomes}")
+
+
+@pytest.fixture(autouse=True)
+def sigint_raises_keyboard_interrupt():
+    """Ctrl-C as Python has it by default, in every test and the processes it starts.
+
+    pytest-xdist's workers (``make test``) ignore SIGINT, and an ignored signal stays ignored in
+    the processes they start: the tests of Ctrl-C (in this process, or sent to a ``railwear``
+    subprocess) would find no KeyboardInterrupt. A handler set here is reset to the default in a
+    child, whose Python then installs its own."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
