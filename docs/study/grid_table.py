@@ -5,7 +5,7 @@
 Each cell is "total wear area [mm²] / tare critical speed [km/h]" of the run at that point
 ("–" where there is none, "(failed)" after a failed run's wear); then per a the ratio of the
 wear at the highest and the lowest k_outer, beside the paper's ratio when --paper is given.
-Tables are joined as ``railwear report`` joins them (the last complete row of a point).
+Tables are joined by ``railwear report``'s own join (the last complete row of a point).
 """
 from __future__ import annotations
 
@@ -16,14 +16,12 @@ from pathlib import Path
 
 
 def _rows(paths):
-    best = {}
-    for path in paths:
-        with Path(path).open(newline="") as fh:
-            for r in csv.DictReader(line for line in fh if not line.startswith("#")):
-                key = (round(float(r["a"]), 6), round(float(r["k_outer_kN_per_m"]), 3))
-                if key not in best or r["status"] == "complete" or best[key]["status"] != "complete":
-                    best[key] = r
-    return best
+    """The joined tables' rows by (a, k_outer), as ``railwear report`` joins them."""
+    from railwear.cases.study_report import join_study_tables, read_study_table
+
+    t = join_study_tables([read_study_table(p) for p in paths])
+    rows = [dict(zip(t.columns, cells)) for cells in t.cells]
+    return {(round(float(r["a"]), 6), round(float(r["k_outer_kN_per_m"]), 3)): r for r in rows}
 
 
 def _float(text):
