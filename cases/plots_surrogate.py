@@ -55,6 +55,13 @@ def _label(sm, j: int) -> str:
     return sm.input_names[j] if j < len(sm.input_names) else f"x{j}"
 
 
+def _kind(sm) -> str:
+    """" (fitted noise std …)" for a smoothing Kriging, "" for the interpolating one (the paper)."""
+    if sm.options.get("noise") == "fitted":
+        return f" (fitted noise std {np.sqrt(sm.noise_variance):.3g})"
+    return ""
+
+
 def _surface_decor(ax, sm, base, optimum, title: str) -> None:
     """Samples, optimum, axis labels and title (with the slice for > 2 inputs) of a 2-D map."""
     ax.plot(sm.X[:, 1], sm.X[:, 0], "k.", ms=3, label="samples")
@@ -93,7 +100,7 @@ def plot_response_surface(sm, path=None, optimum=None, n: int = 121, *, ax=None)
         line2 = np.linspace(sm.bounds[1, 0], sm.bounds[1, 1], 41)
         arg, _ = conditional_argmin(sm.predict, sm.bounds, line2, vary=0, along=1, at=base)
         ax.plot(line2, arg, "r-", lw=1.5, label=f"optimum line (argmin over {_label(sm, 0)})")
-        _surface_decor(ax, sm, base, optimum, "Kriging response surface")
+        _surface_decor(ax, sm, base, optimum, "Kriging response surface" + _kind(sm))
         ax.legend(loc="best", fontsize=8)
     return _finish(fig, path, new)
 
@@ -120,7 +127,7 @@ def plot_rmse_map(sm, path=None, optimum=None, infill=None, n: int = 121, *, ax=
             ax.plot(infill[:, 1], infill[:, 0], "g^", ms=7, mec="k", label="infill")
         ax.set_xlabel(_label(sm, 1))
         ax.set_ylabel(_label(sm, 0))
-        ax.set_title("Kriging RMSE = √MSE (Eq. 14)")
+        ax.set_title("Kriging RMSE = √MSE (Eq. 14)" + _kind(sm))
         ax.legend(loc="best", fontsize=8)
     return _finish(fig, path, new)
 

@@ -6,7 +6,8 @@ Criteria (on a fitted :class:`~surrogate.kriging.KrigingSurrogate`):
   least certain (space filling weighted by the model).
 * ``ei`` — largest expected improvement for the *minimum* (Jones et al. 1998):
   ``EI(x) = (y_min − ŷ) Φ(z) + s φ(z)``, ``z = (y_min − ŷ)/s``, ``s = √s²``, with ``y_min`` the
-  smallest observed output.
+  smallest observed output; for a surrogate with a fitted noise, the smallest *fitted* value
+  ``min ŷ(x_i)`` (the "plug-in" EI: a sample's noise is not an improvement to chase).
 
 Batch selection (greedy, "kriging believer"): after a point is chosen it is treated as observed
 at its predicted value, so the posterior covariance is updated exactly at fixed θ,
@@ -90,7 +91,8 @@ def propose_infill(surrogate, k: int, criterion: str = "mse", bounds=None,
     mean = surrogate.predict(x)
     cov = surrogate.covariance(x)
     var = np.maximum(np.diag(cov).copy(), 0.0)
-    y_best = float(np.min(surrogate.y))
+    y_best = float(np.min(surrogate.fitted_values() if surrogate.options["noise"] == "fitted"
+                          else surrogate.y))
     alive = np.ones(cand.shape[0], dtype=bool)
     chosen: list[int] = []
     for _ in range(k):

@@ -12,6 +12,13 @@ anisotropic — the paper prints a single θ):
 
 Regression ``f``: ``constant`` (ordinary kriging, the paper) or ``linear`` (universal kriging).
 
+Noise (beyond the paper): with ``noise="fitted"`` the samples are taken as ``y_i = y(x_i) + ε_i``,
+``ε_i ~ N(0, τσ²)`` independent (homoscedastic), i.e. ``R ← R + τI``, and τ is estimated with θ by
+the same likelihood (SMT ``eval_noise``; its search is Cobyla). The predictor (Eq. 13 with the
+noisy R) then smooths the samples instead of interpolating them, and ``s²`` is the variance of the
+noise-free response ``y(x)``. A wear run's total wear scatters from run to run (the dynamics of a
+long line is chaotic), so an interpolating fit turns that scatter into bumps of the surface.
+
 Estimation (Eqs. 9–12): GLS ``β̂ = (FᵀR⁻¹F)⁻¹FᵀR⁻¹Y``; process variance ``σ̂²``; θ maximises the
 concentrated log-likelihood ``−½(n ln σ̂²(θ) + ln|R(θ)|)`` (Eq. 9, whose left side the paper
 mislabels), with ``σ̂² = (Y − Fβ̂)ᵀR⁻¹(Y − Fβ̂)/n`` (Eq. 12; SMT 2.15 ``KRG`` uses the same /n).
@@ -58,6 +65,11 @@ class Option:
     desc: str
 
 
+#: ``noise`` option: interpolating Kriging (the paper) or a fitted homoscedastic noise variance
+NOISE_CHOICES = ("none", "fitted")
+#: initial relative noise τ₀ of a fitted-noise likelihood search (SMT's bounds: [100·eps, 1e10])
+NOISE0 = 1e-2
+
 KRIGING_OPTIONS: dict[str, Option] = {
     "poly": Option("constant", ("constant", "linear"), (str,),
                    "regression f(x): constant (ordinary kriging, paper) or linear"),
@@ -69,6 +81,8 @@ KRIGING_OPTIONS: dict[str, Option] = {
                            "[lower, upper] bounds of θ in the likelihood search"),
     "nugget": Option(100.0 * np.finfo(float).eps, None, (float, int),
                      "jitter added to the diagonal of R (dimensionless)"),
+    "noise": Option("none", NOISE_CHOICES, (str,),
+                    "none: interpolate the samples (paper); fitted: estimate a noise variance τσ²"),
     "n_start": Option(10, None, (int,), "number of likelihood-optimiser starts"),
     "hyper_opt": Option("TNC", ("TNC", "Cobyla"), (str,), "optimiser of the likelihood"),
     "seed": Option(41, None, (int,), "seed of SMT's multistart (reproducibility)"),
@@ -253,9 +267,12 @@ class KrigingSurrogate:
         if theta0.size not in (1, d):
             raise SurrogateError(f"Kriging option theta0 has {theta0.size} values for {d} inputs")
         o = self.options
+        noisy = o["noise"] == "fitted"
         sm = KRG(poly=o["poly"], corr=o["corr"], theta0=list(theta0),
                  theta_bounds=list(o["theta_bounds"]), nugget=o["nugget"], n_start=o["n_start"],
-                 hyper_opt=o["hyper_opt"], seed=o["seed"], print_global=False)
+                 # SMT's noise search runs on Cobyla only (it switches with a warning otherwise)
+                 hyper_opt="Cobyla" if noisy else o["hyper_opt"], seed=o["seed"],
+                 eval_noise=noisy, noise0=[NOISE0 if noisy else 0.0], print_global=False)
         sm.set_training_values(to_unit(X, b), y)
         constant = bool(np.ptp(y) <= 1e-12 * max(1.0, float(np.max(np.abs(y)))))
         if constant:
@@ -307,6 +324,20 @@ class KrigingSurrogate:
         return float(np.ravel(self._need_fit().optimal_par["sigma2"])[0])
 
     @property
+    def noise_variance(self) -> float:
+        """Variance τσ̂² of the samples' noise [output units²]; 0 for an interpolating fit."""
+        sm = self._need_fit()
+        if self.options["noise"] != "fitted":
+            return 0.0
+        return float(np.ravel(sm.optimal_noise)[0]) * self.sigma2
+
+    def fitted_values(self) -> np.ndarray:
+        """ŷ(x_i) at the samples [output units]: the samples themselves for an interpolating fit
+        (to round-off), the smoothed response for a fitted noise."""
+        self._need_fit()
+        return self.predict(self.X)
+
+    @property
     def beta(self) -> np.ndarray:
         """GLS trend coefficients β̂ in output units (on SMT-standardised inputs)."""
         sm = self._need_fit()
@@ -323,7 +354,9 @@ class KrigingSurrogate:
             "n_samples": self.n_samples, "bounds": self.bounds.tolist(),
             "constant_output": self.constant_output,
             "theta": self.theta.tolist(), "sigma2": self.sigma2, "beta": self.beta.tolist(),
+            "noise_variance": self.noise_variance,
             "options": {"poly": self.options["poly"], "corr": self.options["corr"],
+                        "noise": self.options["noise"],
                         "theta0": self.options["theta0"].tolist(),
                         "theta_bounds": self.options["theta_bounds"].tolist(),
                         "nugget": self.options["nugget"], "n_start": self.options["n_start"],
@@ -410,6 +443,8 @@ class KrigingSurrogate:
         left-out sample (Dubrule 1983): with ``K = [[R, F], [Fᵀ, 0]]`` and ``H = K⁻¹``,
         ``y_i − ŷ_{−i}(x_i) = (H [Y; 0])_i / H_ii`` and ``s²_{−i}(x_i) = σ̂²/H_ii``.
         ``refit``: n full re-fits (θ re-optimised each time; ~0.4 s per fit for 72 samples).
+        With a fitted noise, R holds τ on its diagonal: the residual is that of the left-out
+        *sample* (noise included) and ``s²_{−i}`` its predictive variance.
         """
         sm = self._need_fit()
         if method == "closed_form":

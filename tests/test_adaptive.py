@@ -87,6 +87,20 @@ def test_table3_interpolated_finds_the_full_grid_optimum(capsys):
               f"k = {res.optimum[1]:.1f} kN/m; full 72-point grid: a = {full[0]:.4f}, k = {full[1]:.1f}")
 
 
+def test_fitted_noise_rounds_smooth_a_scattering_simulation():
+    """A 1-D 'simulation' that scatters by 0.05 about ``line`` (deterministic: a high-frequency
+    term): the rounds' Kriging fits that scatter (std within a factor 2 of the term's 0.035;
+    measured 0.025) and its optimum is that of the smooth function within 0.05 (least at
+    x = 0.7715; measured 0.772 after 11 runs)."""
+    scatter = lambda p: line(p) + 0.05 * np.sin(7919.0 * p[:, 0])  # noqa: E731
+    res = adaptive_minimum(scatter, [[0.0, 1.0]], n_initial=8, max_runs=12, tolerance=[1e-3], seed=0,
+                           **{**FAST, "kriging": {"n_start": 3, "noise": "fitted"}})
+    sm = res.surrogate
+    assert sm.options["noise"] == "fitted"
+    assert 0.5 < np.sqrt(sm.noise_variance) / (0.05 / np.sqrt(2)) < 2.0
+    assert abs(res.optimum[0] - 0.77) < 0.05, res.optimum
+
+
 def test_same_seed_same_points_and_rounds():
     kw = dict(n_initial=4, max_runs=6, tolerance=[1e-9], criterion="ei", **FAST)
     r1 = adaptive_minimum(line, [[0.0, 1.0]], seed=3, **kw)
@@ -231,6 +245,7 @@ def _write(tmp_path: Path, design: str, params: str | None = None, outputs: str 
     ('[design.tolerance]\nk_outer_kN_per_m = 0.0', "design.tolerance.k_outer_kN_per_m", "must be a positive number"),
     ('output = "mileage"', "design.output", "'mileage' is not an output column of the sweep"),
     ('points = [[1.0, 500.0]]', "design.points", "only used by kind = 'list'"),
+    ('noise = "white"', "design.noise", "'none' or 'fitted'"),
 ])
 def test_bad_adaptive_options_one_line(tmp_path, design, key, words):
     from railwear.cases.sweep.load import load_sweep
@@ -306,7 +321,7 @@ def test_paper_adaptive_example():
     assert [p.bounds for p in sw.parameters] == [(0.94, 1.05), (298.0, 798.0)]
     st = adaptive_settings(sw)
     assert st == {"n_initial": 12, "criterion": "ei", "batch": 1, "tolerance": (0.002, 10.0), "max_runs": 40,
-                  "seed": 0, "patience": 1, "output": "total_wear_area_mm2"}
+                  "seed": 0, "patience": 1, "output": "total_wear_area_mm2", "noise": "none"}
     runs = expand(sw)                                 # the initial LHS, as the driver draws it
     assert [r.name for r in runs] == [f"paper_adaptive_{i:03d}" for i in range(1, 13)]
     from railwear.surrogate import latin_hypercube

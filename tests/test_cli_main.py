@@ -267,3 +267,4 @@ def test_light_defaults_agree_with_the_library():
     assert set(surrogate.INFILL_CRITERIA) == set(CRITERIA)
     assert tuple(surrogate.POLY_CHOICES) == tuple(KRIGING_OPTIONS["poly"].values)
     assert tuple(surrogate.CORR_CHOICES) == tuple(KRIGING_OPTIONS["corr"].values)
+    assert tuple(surrogate.NOISE_CHOICES) == tuple(KRIGING_OPTIONS["noise"].values)

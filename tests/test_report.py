@@ -290,3 +290,34 @@ def test_a_study_run_in_parts_is_joined(study, tmp_path, capsys):
     capsys.readouterr()
     rc, err = _bad([part1, other, "--out", tmp_path / "never"], capsys)
     assert rc == 2 and err.count("\n") == 0 and "other_results.csv" in err and "'wear_total'" in err, err
+
+
+def test_fitted_noise_report_finds_the_noise_and_the_optimum(study, tmp_path):
+    """A 6 × 4 study whose runs scatter by N(0, 0.01²) mm² about ``1 + 50 (a − 1.02)² + 0.001 k``
+    (the a-effect 0.18 mm² at the box's edge, the k-effect 0.5): ``--noise fitted`` reports the
+    scatter within 40 % (24 runs) and the optimum of the noise-free wear (a = 1.02 within 0.01,
+    the softest k); the default report interpolates (noise std 0)."""
+    header, rows = HEADER, []
+    rng = np.random.default_rng(5)
+    for i, (a, k) in enumerate(((a, k) for a in np.linspace(0.96, 1.08, 6) for k in (298.0, 498.0, 648.0, 798.0)),
+                               start=1):
+        y = float(1.0 + 50.0 * (a - 1.02) ** 2 + 0.001 * k + rng.normal(0.0, 0.01))
+        rows.append([f"{i:03d}", f"n_{i:03d}", repr(float(a)), repr(k), "complete", "", repr(y),
+                     *[repr(0.25 * y)] * 4, "70.0", "2.5", "20.0", f"n_{i:03d}.h5"])
+    table = tmp_path / "n_results.csv"
+    with table.open("w", newline="") as fh:
+        csv.writer(fh, lineterminator="\n").writerows([header, *rows])
+    out = tmp_path / "noisy"
+    with contextlib.redirect_stdout(io.StringIO()) as so:
+        assert main(["report", str(table), "--out", str(out), "--constraint", "none",
+                     "--noise", "fitted"]) == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["kriging"]["noise"] == "fitted"
+    assert 0.6 < doc["kriging"]["noise_std"] / 0.01 < 1.4
+    assert doc["optimum"]["a"] == pytest.approx(1.02, abs=0.01)
+    assert doc["optimum"]["k_outer_kN_per_m"] == pytest.approx(298.0, abs=5.0)
+    assert "fitted noise std" in (out / "report.md").read_text()
+    assert "noise std" in so.getvalue()
+    plain = json.loads((study["out"] / "report.json").read_text())["kriging"]
+    assert plain["noise"] == "none" and plain["noise_std"] == 0.0
+

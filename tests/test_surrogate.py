@@ -142,6 +142,43 @@ def test_options_fit_table3(table3, table4, poly, corr):
     assert sm.theta.shape == (2,) and np.all(sm.theta > 0)
 
 
+def _wear_like(X):
+    """A smooth response of the study's size (mm²): a minimum at x0 = 0.6, a slope in x1."""
+    return 2.2 + 0.3 * (X[:, 0] - 0.6) ** 2 + 0.05 * X[:, 1]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fitted_noise_is_the_samples_scatter_and_is_filtered_out(seed):
+    """Samples of a known response plus N(0, 0.03²) noise (the study's run-to-run scatter, ~1.4 %):
+    the fitted noise std is the true one within 30 % (49 samples: its sampling error is ~10 %),
+    and the fitted-noise surface is closer to the noise-free response than the samples are: its
+    RMS error over a fine grid is below half the noise std (measured 0.005–0.014 mm² over 14 seeds
+    and two grids), where the interpolating surface has the whole noise at every sample."""
+    g = full_grid([[0.0, 1.0], [0.0, 1.0]], 7)
+    y = _wear_like(g) + np.random.default_rng(seed).normal(0.0, 0.03, len(g))
+    fitted = KrigingSurrogate(noise="fitted", n_start=3).fit(g, y)
+    interp = KrigingSurrogate(n_start=3).fit(g, y)
+    assert 0.7 < np.sqrt(fitted.noise_variance) / 0.03 < 1.3
+    assert interp.noise_variance == 0.0
+    np.testing.assert_allclose(interp.fitted_values(), y, atol=1e-6)   # error at a sample: the noise
+    fine = full_grid([[0.0, 1.0], [0.0, 1.0]], 41)
+    assert np.sqrt(np.mean((fitted.predict(fine) - _wear_like(fine)) ** 2)) < 0.5 * 0.03
+    # the smoothed values at the samples scatter about the samples by about the noise
+    assert 0.6 < np.std(fitted.fitted_values() - y) / 0.03 < 1.3
+    # s² is the noise-free response's variance, and the covariance's diagonal (infill) is s²
+    np.testing.assert_allclose(np.diag(fitted.covariance(fine[:25])), fitted.mse(fine[:25]),
+                               rtol=1e-9, atol=1e-15)
+    assert fitted.summary()["options"]["noise"] == "fitted"
+
+
+def test_fitted_noise_on_noise_free_samples_interpolates():
+    """No scatter, no noise: τσ² at SMT's lower bound, the samples reproduced to 1e-6 mm²."""
+    g = full_grid([[0.0, 1.0], [0.0, 1.0]], 7)
+    sm = KrigingSurrogate(noise="fitted", n_start=3).fit(g, _wear_like(g))
+    assert sm.noise_variance < 1e-8 * np.var(_wear_like(g))
+    np.testing.assert_allclose(sm.fitted_values(), _wear_like(g), atol=1e-6)
+
+
 def test_fit_is_reproducible():
     X, y = _toy(4)
     a = KrigingSurrogate(seed=7, n_start=3).fit(X, y)
@@ -151,6 +188,7 @@ def test_fit_is_reproducible():
 
 def test_bad_options_and_inputs():
     for opts in ({"poly": "cubic"}, {"corr": "gauss"}, {"nugget": -1.0}, {"theta0": [0.0]},
+                 {"noise": "white"}, {"noise": True},
                  {"theta_bounds": [5, 1]}, {"n_start": 0}, {"foo": 1}, {"seed": "x"}):
         with pytest.raises(SurrogateError):
             KrigingSurrogate(**opts)

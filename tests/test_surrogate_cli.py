@@ -63,11 +63,14 @@ def test_cli_prefix_names_and_options(paper_files, tmp_path):
     t3, _ = paper_files
     out = tmp_path / "r.json"
     rc = main(["surrogate", str(t3), "--inputs", "a,k_outer", "--output", "wear_area",
-               "--poly", "linear", "--corr", "matern52", "--json", str(out)])
+               "--poly", "linear", "--corr", "matern52", "--noise", "fitted", "--json", str(out)])
     assert rc == 0
     doc = json.loads(out.read_text())
     assert doc["inputs"] == ["a", "k_outer_kN_per_m"] and doc["output"] == "wear_area_mm2"
     assert doc["options"]["poly"] == "linear" and doc["options"]["corr"] == "matern52"
+    # Table 3 is a smooth table of simulations: a fitted noise of less than 1 % of its range
+    assert doc["options"]["noise"] == "fitted"
+    assert 0 <= np.sqrt(doc["noise_variance"]) < 0.01 * np.ptp([2.0, 4.6])
     assert doc["predictions"] == [] and doc["optimum"] is None and doc["infill"] == []
     assert doc["constraint"] is None and doc["constrained_optimum"] is None
 

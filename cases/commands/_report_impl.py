@@ -189,6 +189,12 @@ def _cell(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
+def _noise_words(kriging: dict, out: str) -> str:
+    if kriging.get("noise") == "fitted":
+        return f"fitted noise std {_fmt(kriging['noise_std'])} {out}"
+    return "interpolating"
+
+
 def markdown(doc: dict) -> str:
     """The human summary of the report's numbers ``doc`` (report.md)."""
     ins, out = doc["inputs"], doc["output"]
@@ -199,12 +205,14 @@ def markdown(doc: dict) -> str:
     L += [f"- runs: {doc['n_runs']}, complete: {doc['n_complete']}, failed: {doc['n_failed']}",
           f"- inputs: {', '.join(ins)} ({doc['inputs_from']}); output: {out}",
           f"- constraint: {doc['constraint_note']}",
-          f"- Kriging (ordinary, squared-exponential, seed {SEED}) on the {doc['n_complete']} "
-          f"complete runs: leave-one-out RMSE = {_fmt(doc['loo_rmse'])} {out} "
-          f"(RMSE/range = {100 * doc['loo']['nrmse']:.2f} %)"]
+          f"- Kriging (ordinary, squared-exponential, {_noise_words(doc['kriging'], out)}, seed "
+          f"{SEED}) on the {doc['n_complete']} complete runs: leave-one-out RMSE = "
+          f"{_fmt(doc['loo_rmse'])} {out} (RMSE/range = {100 * doc['loo']['nrmse']:.2f} %)"]
     if doc["constraint"] is not None:
-        L.append(f"- constraint surrogate on {doc['constraint']['column']}: leave-one-out RMSE = "
-                 f"{_fmt(doc['constraint']['loo_rmse'])}")
+        c = doc["constraint"]
+        L.append(f"- constraint surrogate on {c['column']}: leave-one-out RMSE = {_fmt(c['loo_rmse'])}"
+                 + (f", fitted noise std {_fmt(c['noise_std'])}" if doc["kriging"]["noise"] == "fitted"
+                    else ""))
     wt = doc["wall_time_s"]
     if wt is not None:
         L.append(f"- wall time: {wt['total']:.1f} s in all (sum over {wt['n']} runs), per run "
@@ -329,16 +337,19 @@ def run(args: argparse.Namespace) -> int:
                          f"report on {sib.name} to list them")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SurrogateWarning)
-        sm = KrigingSurrogate(seed=SEED).fit(X, y, input_names=in_names, output_name=out_name)
+        sm = KrigingSurrogate(seed=SEED, noise=args.noise).fit(X, y, input_names=in_names,
+                                                               output_name=out_name)
     notes += [str(w.message) for w in caught if issubclass(w.category, SurrogateWarning)]
     loo = sm.loo()
     sm_g = con_doc = None
     if con is not None:
         Xg, yg, _, _ = training_arrays(fit, in_names, con_col)
-        sm_g = KrigingSurrogate(seed=SEED).fit(Xg, yg, input_names=in_names, output_name=con_col)
+        sm_g = KrigingSurrogate(seed=SEED, noise=args.noise).fit(Xg, yg, input_names=in_names,
+                                                                 output_name=con_col)
         loo_g = sm_g.loo()
         con_doc = {"column": con_col, "op": con.op, "bound": con.bound, "source": con_source,
-                   "loo_rmse": loo_g.rmse, "theta": sm_g.theta.tolist()}
+                   "loo_rmse": loo_g.rmse, "theta": sm_g.theta.tolist(),
+                   "noise_std": float(np.sqrt(sm_g.noise_variance))}
 
     opt = copt = None
     optimum = constrained = None
@@ -420,7 +431,8 @@ def run(args: argparse.Namespace) -> int:
         "loo_rmse": loo.rmse,
         "loo": {"method": loo.method, "rmse": loo.rmse, "max_abs": loo.max_abs, "nrmse": loo.nrmse},
         "kriging": {"theta": sm.theta.tolist(), "sigma2": sm.sigma2, "beta": sm.beta.tolist(),
-                    "bounds": sm.bounds.tolist(), "seed": SEED},
+                    "bounds": sm.bounds.tolist(), "seed": SEED, "noise": args.noise,
+                    "noise_std": float(np.sqrt(sm.noise_variance))},
         "constant_output": bool(sm.constant_output),
         "optimum": optimum, "constrained_optimum": constrained,
         "constrained_optimum_note": copt_note,
@@ -441,6 +453,8 @@ def run(args: argparse.Namespace) -> int:
             say(f"    {f_['run_id']}  {f_['case']}  {f_['status']}: {f_['reason']}")
     say(f"  inputs {', '.join(in_names)} ({inputs_from}) -> output {out_name}")
     say(f"  constraint: {con_note}")
+    if args.noise == "fitted":
+        say(f"  Kriging with a fitted noise: noise std = {_fmt(float(np.sqrt(sm.noise_variance)))} {out_name}")
     say(f"  leave-one-out RMSE = {_fmt(loo.rmse)} {out_name} (RMSE/range = {100 * loo.nrmse:.2f} %)")
     if optimum is not None:
         say("  optimum: " + ", ".join(f"{nm} = {_fmt(optimum[nm])}" for nm in in_names)

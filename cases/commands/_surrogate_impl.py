@@ -83,7 +83,7 @@ def _constraint_model(table, args, in_names, out_name):
     if col == out_name:
         raise SurrogateError(f"{table.name}: constraint column '{col}' is the output")
     Xg, yg, _, _ = training_arrays(table, in_names, col)
-    sm_g = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed).fit(
+    sm_g = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed, noise=args.noise).fit(
         Xg, yg, bounds=args.bounds, input_names=in_names, output_name=col)
     return con, col, sm_g
 
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     notes: list[str] = []      # warnings for the user: logged (stderr) and listed in the JSON
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SurrogateWarning)
-        sm = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed).fit(
+        sm = KrigingSurrogate(poly=args.poly, corr=args.corr, seed=args.seed, noise=args.noise).fit(
             X, y, bounds=args.bounds, input_names=in_names, output_name=out_name)
     notes += [str(w.message) for w in caught if issubclass(w.category, SurrogateWarning)]
     for n_ in notes:
@@ -113,7 +113,9 @@ def run(args: argparse.Namespace) -> int:
           f"corr={args.corr}, seed={args.seed}); inputs normalised to the unit box "
           + ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(in_names, sm.bounds)))
     say("  theta (SMT-standardised inputs) = [" + ", ".join(_fmt(t) for t in sm.theta)
-          + f"], sigma2 = {_fmt(sm.sigma2)}, beta = [" + ", ".join(_fmt(b) for b in sm.beta) + "]")
+          + f"], sigma2 = {_fmt(sm.sigma2)}, beta = [" + ", ".join(_fmt(b) for b in sm.beta) + "]"
+          + (f", noise std = {_fmt(float(np.sqrt(sm.noise_variance)))} {out_name}"
+             if args.noise == "fitted" else ""))
     loo = sm.loo(args.loo)
     say(f"  leave-one-out ({loo.method}): RMSE = {_fmt(loo.rmse)} {out_name}, "
           f"max |error| = {_fmt(loo.max_abs)}, RMSE/range = {100 * loo.nrmse:.2f} %")
@@ -232,7 +234,8 @@ def run(args: argparse.Namespace) -> int:
             "constrained_optimum": constrained,
             "table": str(args.table), "inputs": in_names, "output": out_name,
             "n_samples": sm.n_samples, "bounds": sm.bounds.tolist(),
-            "sigma2": sm.sigma2, "beta": sm.beta.tolist(), "options": info["options"],
+            "sigma2": sm.sigma2, "noise_variance": sm.noise_variance, "beta": sm.beta.tolist(),
+            "options": info["options"],
             "loo": {"method": loo.method, "rmse": loo.rmse, "max_abs": loo.max_abs,
                     "nrmse": loo.nrmse},
             "infill_criterion": args.infill_criterion if args.infill else None,

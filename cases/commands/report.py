@@ -5,7 +5,7 @@ optimum and, with ``--reference``, the comparison with a reference table — in 
 
     railwear report RESULTS.csv [MORE.csv ...] --out DIR [--inputs a,k_outer_kN_per_m] \\
         [--output total_wear_area_mm2] [--constraint "critical_speed_kmh>=61" | none] \\
-        [--reference TABLE.csv [--reference-output COLUMN]] [--json PATH|-]
+        [--reference TABLE.csv [--reference-output COLUMN]] [--noise none|fitted] [--json PATH|-]
 
 RESULTS.csv is a sweep's ``<sweep>_results.csv`` (or its numbers-only ``<sweep>_surrogate.csv``).
 Several tables with the same columns (a study run in parts, or some points run again) are joined
@@ -23,8 +23,10 @@ source = run | predicted, on the reference's points inside the study's input box
 without a run of the study, within 1e-6 relative, takes the Kriging prediction) and
 comparison.png (study, reference on one colour scale, and their difference). The reference's
 output column defaults to the study's output name, else to its only column that is not an input.
-Kriging as ``railwear surrogate`` (ordinary kriging, squared-exponential, seed 41). Every file is
-written atomically.
+Kriging as ``railwear surrogate`` (ordinary kriging, squared-exponential, seed 41); it interpolates
+the runs (the paper's KSM) unless ``--noise fitted``, which estimates a noise variance of the runs
+with θ and smooths them (a run's wear scatters from run to run by about 1 %: the interpolating fit
+turns that scatter into bumps). Every file is written atomically.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ import argparse
 from pathlib import Path
 
 from railwear.cases.commands._common import add_json
+from railwear.cases.commands.surrogate import NOISE_CHOICES
 
 #: the output and the constraint that apply unless told otherwise
 DEFAULT_OUTPUT = "total_wear_area_mm2"
@@ -68,6 +71,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--reference-output", metavar="COLUMN",
                    help="output column of the reference (default: the study's output name, else the "
                         "reference's only non-input column)")
+    p.add_argument("--noise", choices=NOISE_CHOICES, default="none",
+                   help="none: the Kriging interpolates the runs (paper, default); fitted: it estimates "
+                        "the runs' noise variance and smooths them")
     add_json(p, "the report's numbers (as report.json)")
     p.set_defaults(func=run, json_checked_by_command=True)
     return p

@@ -36,6 +36,7 @@ from railwear.cases.commands._common import add_json
 INFILL_CRITERIA = ("mse", "ei")
 POLY_CHOICES = ("constant", "linear")
 CORR_CHOICES = ("squar_exp", "matern52", "matern32")
+NOISE_CHOICES = ("none", "fitted")
 
 
 def _names(text: str) -> list[str]:
@@ -94,6 +95,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="regression term (default constant = ordinary kriging, the paper)")
     p.add_argument("--corr", choices=CORR_CHOICES, default="squar_exp",
                    help="correlation function (default squar_exp, the paper)")
+    p.add_argument("--noise", choices=NOISE_CHOICES, default="none",
+                   help="none: interpolate the samples (default, the paper); fitted: estimate their "
+                        "noise variance and smooth them")
     p.add_argument("--bounds", type=_bounds, metavar="LO:HI,...",
                    help="box of the inputs for normalisation/optimum/infill (default: data range)")
     p.add_argument("--loo", choices=("closed_form", "refit"), default="closed_form",

@@ -65,7 +65,7 @@ def adaptive_document(sweep: Sweep, settings: dict, specs: list[RunSpec], record
         "settings": {"count": settings["n_initial"], "seed": settings["seed"],
                      "criterion": settings["criterion"], "batch": settings["batch"],
                      "tolerance": named(settings["tolerance"]), "max_runs": settings["max_runs"],
-                     "patience": settings["patience"]},
+                     "patience": settings["patience"], "noise": settings["noise"]},
         "status": "running" if stop_reason is None else "stopped",
         "stop_reason": stop_reason, "stop_message": STOP_MESSAGES.get(stop_reason),
         "n_runs": len(specs), "n_complete": sum(1 for s in specs if s.index in records
@@ -129,7 +129,8 @@ def run_adaptive(sweep: Sweep, *, scheduler: str | None = None, workers: int | N
                                        "patience")}
     bounds = [p.bounds for p in sweep.parameters]
     try:
-        result = adaptive_minimum(evaluate, bounds, on_round=on_round, **kwargs)
+        result = adaptive_minimum(evaluate, bounds, on_round=on_round,
+                                  kriging={"noise": settings["noise"]}, **kwargs)
     finally:
         close_runner(runner, bar)
     doc = adaptive_document(sweep, settings, specs, records, rounds, result.stop_reason,

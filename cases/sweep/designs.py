@@ -101,7 +101,8 @@ def adaptive_settings(sweep: Sweep) -> dict:
     """The options of an adaptive design with the defaults filled in: keyword arguments of
     :func:`surrogate.adaptive.adaptive_minimum` (``n_initial``, ``criterion``, ``batch``,
     ``tolerance`` per parameter in parameter order [file units], ``max_runs``, ``seed``,
-    ``patience``) plus ``output``; a bad option is a :class:`SweepError` naming its key."""
+    ``patience``) plus ``output`` and ``noise`` (the Kriging's); a bad option is a
+    :class:`SweepError` naming its key."""
     from railwear.cases.sweep.schema import ADAPTIVE_DEFAULTS as DEF
 
     d, src, params = sweep.design, sweep.source, sweep.parameters
@@ -147,7 +148,8 @@ def adaptive_settings(sweep: Sweep) -> dict:
     return {"n_initial": n_initial, "criterion": d.criterion or DEF["criterion"],
             "batch": d.batch if d.batch is not None else DEF["batch"], "tolerance": tuple(tol),
             "max_runs": max_runs, "seed": d.seed,
-            "patience": d.patience if d.patience is not None else DEF["patience"], "output": output}
+            "patience": d.patience if d.patience is not None else DEF["patience"], "output": output,
+            "noise": d.noise if d.noise is not None else DEF["noise"]}
 
 
 def design_points(sweep: Sweep) -> list[tuple]:

@@ -60,6 +60,7 @@ rounds are run by :mod:`cases.sweep.adaptive`). Its parameters need ``bounds`` (
     max_runs = 40                     # runs in all (failed runs count); default 40
     output = "total_wear_area_mm2"    # the column minimised, one of [outputs]; default total_wear_area_mm2
     # patience = 1                    # rounds in a row within the tolerance that stop; default 1
+    # noise = "fitted"                # the Kriging smooths the runs' scatter; default "none" (interpolates)
     [design.tolerance]                # per parameter, file units; default 2 % of its range
     a = 0.002                         # by column name or path ("wheel.a" = 0.002), or a list
     k_outer_kN_per_m = 10.0           # in [[parameters]] order: tolerance = [0.002, 10.0]
@@ -201,6 +202,10 @@ class DesignSection(BaseModel):
                                                          "that stop; default 1.")
     output: str | None = Field(None, description="adaptive: the output column minimised; default "
                                                  "'total_wear_area_mm2'.")
+    noise: Literal["none", "fitted"] | None = Field(
+        None, description="adaptive: the Kriging interpolates the runs ('none', default, the paper) or "
+                          "fits their noise variance and smooths them ('fitted'; EI then improves on "
+                          "the smallest fitted value).")
 
     @field_validator("tolerance", mode="before")
     @classmethod
@@ -247,10 +252,10 @@ class DesignSection(BaseModel):
 
 
 #: the [design] keys of kind = "adaptive" only
-ADAPTIVE_KEYS = ("batch", "tolerance", "max_runs", "patience", "output")
+ADAPTIVE_KEYS = ("batch", "tolerance", "max_runs", "patience", "output", "noise")
 #: defaults of an adaptive design
 ADAPTIVE_DEFAULTS = {"count": 12, "criterion": "ei", "batch": 1, "max_runs": 40, "patience": 1,
-                     "output": "total_wear_area_mm2", "tolerance_fraction": 0.02}
+                     "output": "total_wear_area_mm2", "tolerance_fraction": 0.02, "noise": "none"}
 #: the criteria of surrogate.design.LHS_CRITERIA and surrogate.infill.CRITERIA (not imported here:
 #: loading a sweep file need not load scipy; tests/test_adaptive.py checks they agree)
 LHS_CRITERIA = ("center", "maximin", "centermaximin", "correlation", "ese")
