@@ -8,6 +8,12 @@ user who cloned only this repository still runs every core physics test.
 ``pytest --fuzz-long`` (or ``RAILWEAR_FUZZ_LONG=1``) runs the fuzz suite (``test_fuzz.py``) with
 1000 examples per format instead of its quick default; the examples run per format and their
 outcomes are printed at the end.
+
+The tests run with one BLAS thread (``OPENBLAS_NUM_THREADS`` and its siblings, unless set; and
+threadpoolctl for libraries loaded before this file). ``make test`` runs one test process per
+core, so BLAS threads only oversubscribe the cores: on a busy 2-core machine a Kriging test ran
+13–15 s with one thread and 31–108 s with the default. The product itself keeps the default
+(its adaptive rounds limit BLAS themselves, :func:`surrogate.adaptive.one_blas_thread`).
 """
 from __future__ import annotations
 
@@ -17,6 +23,9 @@ import threading
 from pathlib import Path
 
 import pytest
+
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")          # this process's BLAS, and every process it starts
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 REFERENCE_DIR = PROJECT_ROOT.parent / "shared" / "reference"
@@ -41,6 +50,13 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
+    try:            # a BLAS loaded before this file read its thread count already
+        from threadpoolctl import threadpool_limits
+
+        if os.environ.get("OPENBLAS_NUM_THREADS") == "1":
+            threadpool_limits(limits=1, user_api="blas")
+    except ImportError:
+        pass
     if config.getoption("--fuzz-long"):
         os.environ["RAILWEAR_FUZZ_LONG"] = "1"      # read by test_fuzz.py when it is imported
 
