@@ -360,7 +360,10 @@ class KrigingSurrogate:
                         "theta0": self.options["theta0"].tolist(),
                         "theta_bounds": self.options["theta_bounds"].tolist(),
                         "nugget": self.options["nugget"], "n_start": self.options["n_start"],
-                        "hyper_opt": self.options["hyper_opt"], "seed": self.options["seed"],
+                        # the optimiser used: a fitted noise runs on Cobyla (SMT's only one for it)
+                        "hyper_opt": ("Cobyla" if self.options["noise"] == "fitted"
+                                      else self.options["hyper_opt"]),
+                        "seed": self.options["seed"],
                         "smt_version": smt.__version__},
         }
 

@@ -169,6 +169,7 @@ def test_fitted_noise_is_the_samples_scatter_and_is_filtered_out(seed):
     np.testing.assert_allclose(np.diag(fitted.covariance(fine[:25])), fitted.mse(fine[:25]),
                                rtol=1e-9, atol=1e-15)
     assert fitted.summary()["options"]["noise"] == "fitted"
+    assert fitted.summary()["options"]["hyper_opt"] == "Cobyla"   # the optimiser that ran
 
 
 def test_fitted_noise_on_noise_free_samples_interpolates():
