@@ -58,7 +58,7 @@ def _label(sm, j: int) -> str:
 def _kind(sm) -> str:
     """" (fitted noise std …)" for a smoothing Kriging, "" for the interpolating one (the paper)."""
     if sm.options.get("noise") == "fitted":
-        return f" (fitted noise std {np.sqrt(sm.noise_variance):.3g})"
+        return f" (fitted noise std {sm.noise_std:.3g})"
     return ""
 
 

@@ -91,8 +91,7 @@ def propose_infill(surrogate, k: int, criterion: str = "mse", bounds=None,
     mean = surrogate.predict(x)
     cov = surrogate.covariance(x)
     var = np.maximum(np.diag(cov).copy(), 0.0)
-    y_best = float(np.min(surrogate.fitted_values() if surrogate.options["noise"] == "fitted"
-                          else surrogate.y))
+    y_best = float(np.min(surrogate.fitted_values()))
     alive = np.ones(cand.shape[0], dtype=bool)
     chosen: list[int] = []
     for _ in range(k):

@@ -331,10 +331,17 @@ class KrigingSurrogate:
             return 0.0
         return float(np.ravel(sm.optimal_noise)[0]) * self.sigma2
 
+    @property
+    def noise_std(self) -> float:
+        """Standard deviation √(τσ̂²) of the samples' noise [output units]; 0 when interpolating."""
+        return float(np.sqrt(self.noise_variance))
+
     def fitted_values(self) -> np.ndarray:
-        """ŷ(x_i) at the samples [output units]: the samples themselves for an interpolating fit
-        (to round-off), the smoothed response for a fitted noise."""
+        """ŷ(x_i) at the samples [output units]: the samples themselves for an interpolating fit,
+        the smoothed response for a fitted noise."""
         self._need_fit()
+        if self.options["noise"] != "fitted":
+            return self.y.copy()
         return self.predict(self.X)
 
     @property

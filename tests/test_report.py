@@ -56,20 +56,8 @@ def write_study(folder, name="st"):
     return path, done
 
 
-@pytest.fixture(scope="module", autouse=True)
-def one_blas_thread():
-    """The fits factorise 11 × 11 matrices: BLAS threads only add overhead, and on a busy machine
-    OpenBLAS's waiting threads make each fit several times slower (threadpoolctl comes with
-    SMT's scikit-learn; it limits the libraries loaded, so scipy.linalg is imported first)."""
-    import scipy.linalg  # noqa: F401 - loads scipy's own OpenBLAS
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
-
-
 @pytest.fixture(scope="module")
-def study(tmp_path_factory, one_blas_thread):
+def study(tmp_path_factory):
     """One report of the synthetic study against a reference equal to its complete runs."""
     folder = tmp_path_factory.mktemp("study")
     table, done = write_study(folder)

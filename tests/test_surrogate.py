@@ -158,9 +158,10 @@ def test_fitted_noise_is_the_samples_scatter_and_is_filtered_out(seed):
     y = _wear_like(g) + np.random.default_rng(seed).normal(0.0, 0.03, len(g))
     fitted = KrigingSurrogate(noise="fitted", n_start=3).fit(g, y)
     interp = KrigingSurrogate(n_start=3).fit(g, y)
-    assert 0.7 < np.sqrt(fitted.noise_variance) / 0.03 < 1.3
+    assert 0.7 < fitted.noise_std / 0.03 < 1.3 and fitted.noise_std ** 2 == pytest.approx(fitted.noise_variance)
     assert interp.noise_variance == 0.0
-    np.testing.assert_allclose(interp.fitted_values(), y, atol=1e-6)   # error at a sample: the noise
+    np.testing.assert_array_equal(interp.fitted_values(), y)   # error at a sample: the noise
+    np.testing.assert_allclose(interp.predict(g), y, atol=1e-6)
     fine = full_grid([[0.0, 1.0], [0.0, 1.0]], 41)
     assert np.sqrt(np.mean((fitted.predict(fine) - _wear_like(fine)) ** 2)) < 0.5 * 0.03
     # the smoothed values at the samples scatter about the samples by about the noise

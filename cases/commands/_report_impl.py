@@ -349,7 +349,7 @@ def run(args: argparse.Namespace) -> int:
         loo_g = sm_g.loo()
         con_doc = {"column": con_col, "op": con.op, "bound": con.bound, "source": con_source,
                    "loo_rmse": loo_g.rmse, "theta": sm_g.theta.tolist(),
-                   "noise_std": float(np.sqrt(sm_g.noise_variance))}
+                   "noise_std": sm_g.noise_std}
 
     opt = copt = None
     optimum = constrained = None
@@ -432,7 +432,7 @@ def run(args: argparse.Namespace) -> int:
         "loo": {"method": loo.method, "rmse": loo.rmse, "max_abs": loo.max_abs, "nrmse": loo.nrmse},
         "kriging": {"theta": sm.theta.tolist(), "sigma2": sm.sigma2, "beta": sm.beta.tolist(),
                     "bounds": sm.bounds.tolist(), "seed": SEED, "noise": args.noise,
-                    "noise_std": float(np.sqrt(sm.noise_variance))},
+                    "noise_std": sm.noise_std},
         "constant_output": bool(sm.constant_output),
         "optimum": optimum, "constrained_optimum": constrained,
         "constrained_optimum_note": copt_note,
@@ -454,7 +454,7 @@ def run(args: argparse.Namespace) -> int:
     say(f"  inputs {', '.join(in_names)} ({inputs_from}) -> output {out_name}")
     say(f"  constraint: {con_note}")
     if args.noise == "fitted":
-        say(f"  Kriging with a fitted noise: noise std = {_fmt(float(np.sqrt(sm.noise_variance)))} {out_name}")
+        say(f"  Kriging with a fitted noise: noise std = {_fmt(sm.noise_std)} {out_name}")
     say(f"  leave-one-out RMSE = {_fmt(loo.rmse)} {out_name} (RMSE/range = {100 * loo.nrmse:.2f} %)")
     if optimum is not None:
         say("  optimum: " + ", ".join(f"{nm} = {_fmt(optimum[nm])}" for nm in in_names)

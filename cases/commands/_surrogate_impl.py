@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
           + ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(in_names, sm.bounds)))
     say("  theta (SMT-standardised inputs) = [" + ", ".join(_fmt(t) for t in sm.theta)
           + f"], sigma2 = {_fmt(sm.sigma2)}, beta = [" + ", ".join(_fmt(b) for b in sm.beta) + "]"
-          + (f", noise std = {_fmt(float(np.sqrt(sm.noise_variance)))} {out_name}"
+          + (f", noise std = {_fmt(sm.noise_std)} {out_name}"
              if args.noise == "fitted" else ""))
     loo = sm.loo(args.loo)
     say(f"  leave-one-out ({loo.method}): RMSE = {_fmt(loo.rmse)} {out_name}, "
