@@ -270,7 +270,11 @@ def test_ctrl_c_stops_a_dask_sweep_and_its_workers_ignore_it(tmp_path, dask_clie
         os.kill(pid, signal.SIGINT)
     time.sleep(0.3)
     assert dask_client.run(os.getpid) == pids               # the same workers, alive
-    sw = _sweep_file(tmp_path, n=4)
+    # 6 points on 2 one-thread workers: the scheduler hands a worker its next point as soon as
+    # one ends, and a loaded machine can deliver the first record late, so with 4 points all
+    # of them had started (and, cancelled, ran to the end) before the Ctrl-C of the first
+    # record (CI beside two wear runs). 6 leaves room for that lag.
+    sw = _sweep_file(tmp_path, n=6)
     runs = tmp_path / "runs"
     recorded = []
 
@@ -292,5 +296,5 @@ def test_ctrl_c_stops_a_dask_sweep_and_its_workers_ignore_it(tmp_path, dask_clie
     rows = _table(runs)
     assert [r["case"] for r in rows] == [first_name] and rows[0]["status"] == "complete"
     done = [n for n in entries(runs) if n.startswith("sw_0") and n.endswith(".h5")]
-    assert len(done) < 4                                    # it stopped
-    _resume(sw, runs, done, first, 4, capsys, check=first_name)
+    assert len(done) < 6                                    # it stopped
+    _resume(sw, runs, done, first, 6, capsys, check=first_name)
