@@ -92,7 +92,7 @@ _WAGON_RESERVED = {"load_state": "vehicle.load", "wheel_rail_friction": "contact
 #: they do not apply, and left out of the echo): cap of an until = "reprofile" run [km] [A] and
 #: the adaptive step (wear.step_control) [A]
 DEFAULT_MAX_MILEAGE_KM = 300000.0
-DEFAULT_STEP_MAX_MM = 0.05
+DEFAULT_STEP_MAX_MM = 0.02
 DEFAULT_STEP_GROWTH = 1.5
 DEFAULT_STEP_CHANGE_TOLERANCE = 0.2
 #: an override of wear.until / wear.step_control drops the keys that do not apply to the new value
@@ -675,7 +675,7 @@ class WearSection(BaseModel):
     step_max_mm: float | None = Field(
         None, gt=0.0, le=0.5,
         description="Largest adaptive depth step [mm], in (0, 0.5], >= step_mm. Only with "
-                    "step_control = 'adaptive'. Default 0.05 [A]. → case.wear.step_max [m]")
+                    "step_control = 'adaptive'. Default 0.02 [A] (wear.step_control), or step_mm if that is larger. → case.wear.step_max [m]")
     step_growth: float | None = Field(
         None, gt=1.0, le=4.0,
         description="Growth factor of the adaptive step per step [-], in (1, 4]. Only with "
@@ -1081,7 +1081,7 @@ class Case:
                           max_mileage=(None if we.until != "reprofile" else
                                        (we.max_mileage_km or DEFAULT_MAX_MILEAGE_KM) * 1e3),
                           max_steps=we.max_steps, step_control=we.step_control,
-                          step_max=(we.step_max_mm or DEFAULT_STEP_MAX_MM) * 1e-3,
+                          step_max=(we.step_max_mm or max(DEFAULT_STEP_MAX_MM, we.step_mm)) * 1e-3,
                           step_growth=we.step_growth or DEFAULT_STEP_GROWTH,
                           step_change_tolerance=we.step_change_tolerance or DEFAULT_STEP_CHANGE_TOLERANCE,
                           limits=LimitsCase(sh_max=we.limits.sh_max_mm / 1e3, sd_min=we.limits.sd_min_mm / 1e3,

@@ -680,11 +680,19 @@ def _legs(folder, legs=LIMESTONE, wear="", line=""):
     return load_case(path)
 
 
+def test_default_adaptive_ceiling_is_0_02_mm_or_the_first_step(folder):
+    """An adaptive step without step_max_mm grows to 0.02 mm (wear.step_control's proxy check),
+    or stays at step_mm when the first step is larger: the ceiling is never below the start."""
+    assert _legs(folder, wear='step_control = "adaptive"').wear.step_max == pytest.approx(2e-5)
+    c = _legs(folder, wear='step_mm = 0.03\nstep_control = "adaptive"')
+    assert c.wear.step == pytest.approx(3e-5) and c.wear.step_max == pytest.approx(3e-5)
+
+
 def test_traffic_legs_give_the_cycle_and_survive_the_echo(folder):
     c = _legs(folder, wear='until = "reprofile"\nstep_control = "adaptive"')
     assert c.traffic.legs == (("reverse", "laden"), ("forward", "tare")) and c.traffic.from_table
     assert c.wear.until == "reprofile" and c.wear.max_mileage == pytest.approx(3e8)
-    assert c.wear.step_control == "adaptive" and c.wear.step_max == pytest.approx(5e-5)
+    assert c.wear.step_control == "adaptive" and c.wear.step_max == pytest.approx(2e-5)
     assert c.wear.limits.sd_min == pytest.approx(0.022) and c.wear.limits.stop_on == (
         "Sh_max", "Sd_min", "Sd_max", "qR_min")
     back = parse_case(c.to_toml(), source=c.source)

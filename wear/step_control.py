@@ -24,10 +24,14 @@ nothing. The rule (all quantities per cycle, ``k`` = step number, 1-based):
 
 Growing the step makes each step's change larger too, so the rule stops growing by itself once
 the distribution no longer settles faster than the step grows; ``c_tol`` caps the change per
-step absolutely. Δd stays within [Δd_0, Δd_max]. The defaults (g = 1.5, Δd_max = 0.05 mm,
-c_tol = 0.2) are **assumptions [A]**: the issue's accuracy check (2 000 km, final profiles
-within 0.02 mm, mileage to a given depth within 2 % of the fixed 0.01 mm step) had not been run
-when they were set, so the fixed step stays the case default (``[wear] step_control``).
+step absolutely. Δd stays within [Δd_0, Δd_max]. The defaults (g = 1.5, Δd_max = 0.02 mm,
+c_tol = 0.2) are **assumptions [A]**, checked on a proxy only. The issue's accuracy check
+(2 000 km of the line, final profiles within 0.02 mm, mileage to a given depth within 2 % of
+the fixed 0.01 mm step) has not been run. The proxy is 120 km of Rübeland km 0–1.5, laden S1002.
+With Δd_max = 0.02 mm it gives 16 steps for the fixed step's 26, profiles within 0.010 mm and
+the mileage to 0.1 / 0.2 mm within 1.1 % on every wheel. With 0.05 mm one wheel reaches 0.2 mm
+4.2 % early, so the ceiling is 0.02 mm. The fixed step stays the case default
+(``[wear] step_control``).
 """
 from __future__ import annotations
 
@@ -42,7 +46,7 @@ __all__ = ["StepControl", "wear_rate_change", "next_depth_step", "DEFAULT_GROWTH
            "DEFAULT_CHANGE_TOLERANCE"]
 
 DEFAULT_GROWTH = 1.5              #: g, factor per step [-] [A]
-DEFAULT_DELTA_D_MAX = 5.0e-5      #: Δd_max = 0.05 mm [A]
+DEFAULT_DELTA_D_MAX = 2.0e-5      #: Δd_max = 0.02 mm [A] (module doc)
 DEFAULT_CHANGE_TOLERANCE = 0.2    #: c_tol [-] [A]
 
 
