@@ -40,6 +40,14 @@ def found_rows(rounds: list[dict], target: dict, tolerance: dict) -> list[dict]:
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except (KeyError, TypeError, IndexError) as exc:
+        sys.exit(f"infill_runs: not an adaptive sweep document and a report summary as railwear writes "
+                 f"them (missing or malformed {exc})")
+
+
+def _main(argv) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("adaptive")
     ap.add_argument("report")
