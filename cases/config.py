@@ -605,8 +605,15 @@ class WearSection(BaseModel):
                     "→ case.wear.step [m]")
     smoothing_fraction: float = Field(
         0.05, gt=0.0, le=0.5,
-        description="Width of the wear-depth smoothing window as a fraction of the profile width [-], "
-                    "in (0, 0.5]. Default 0.05. → case.wear.smoothing_fraction")
+        description="Width of the wear-depth moving-average window as a fraction of the width of "
+                    "the step's wear band [-] (paper §3.2), in (0, 0.5]. Default 0.05. "
+                    "→ case.wear.smoothing_fraction")
+    smoothing_passes: int = Field(
+        2, ge=1, le=10,
+        description="How many times the moving average is applied, int in [1, 10]. Default 2 (a "
+                    "triangular kernel: one pass leaves a narrow flange band with vertical edges "
+                    "that roughen the worn flange root over many steps); 1 is the paper's. "
+                    "→ case.wear.smoothing_passes")
     mileage_km: float | None = Field(
         None, gt=0.0,
         description="Total running distance the wear represents [km], > 0. Give at most one of "
@@ -947,7 +954,8 @@ class WearCase:
 
     law: str                    #: 'usfd' | 'usfd-continuous' | 'archard'
     step: float                 #: max wear depth per update step [m]
-    smoothing_fraction: float   #: smoothing window / profile width [-]
+    smoothing_fraction: float   #: smoothing window / width of the step's wear band [-]
+    smoothing_passes: int       #: moving-average passes
     mileage: float | None       #: total distance [m], or None (then trips, or one trip)
     trips: int | None           #: number of trips, or None
     round_trip: bool            #: a trip is out and back
@@ -1073,6 +1081,7 @@ class Case:
             contact=ContactCase(mu=c.mu, grid=(c.fastrip_grid[0], c.fastrip_grid[1]),
                                 creep_law=c.creep_law, method=c.method),
             wear=WearCase(law=we.law, step=we.step_mm * 1e-3, smoothing_fraction=we.smoothing_fraction,
+                          smoothing_passes=we.smoothing_passes,
                           mileage=None if we.mileage_km is None else we.mileage_km * 1e3,
                           trips=we.trips, round_trip=we.round_trip, sampling=we.sampling,
                           sampling_tolerance=we.sampling_tolerance,

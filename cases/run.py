@@ -114,6 +114,7 @@ def loop_settings(case, mileage: float):
     control = (StepControl(delta_d_max=we.step_max, growth=we.step_growth, tolerance=we.step_change_tolerance)
                if we.step_control == "adaptive" else None)
     return LoopSettings(mileage=mileage, delta_d=we.step, window_fraction=we.smoothing_fraction,
+                        smoothing_passes=we.smoothing_passes,
                         legs=tuple(Leg(d, load) for d, load in case.traffic.legs), max_iterations=we.max_steps,
                         step_control=control,
                         limits=FlangeLimits(sh_max=lim.sh_max, sd_min=lim.sd_min, sd_max=lim.sd_max,

@@ -205,6 +205,8 @@ BAD = [
     ("wear.step_mm", 0.2, "wear.step_mm", "0.1"),
     ("wear.smoothing_fraction", 0.0, "wear.smoothing_fraction", "greater than 0"),
     ("wear.smoothing_fraction", 0.6, "wear.smoothing_fraction", "0.5"),
+    ("wear.smoothing_passes", 0, "wear.smoothing_passes", "greater than or equal to 1"),
+    ("wear.smoothing_passes", 2.0, "wear.smoothing_passes", "integer"),
     ("wear.mileage_km", 0.0, "wear.mileage_km", "greater than 0"),
     ("wear.mileage_km", "1000", "wear.mileage_km", "number"),
     ("wear.trips", 0, "wear.trips", "1"),
@@ -429,7 +431,7 @@ def test_defaults(folder):
     assert c.contact.mu == 0.35 and c.contact.grid == (50, 50)
     assert c.contact.creep_law == "fastrip-table" and c.contact.method == "fastrip"
     assert c.wear.law == "usfd" and c.wear.step == pytest.approx(1e-5)
-    assert c.wear.smoothing_fraction == 0.05
+    assert c.wear.smoothing_fraction == 0.05 and c.wear.smoothing_passes == 2
     assert c.wear.mileage is None and c.wear.trips is None and c.wear.round_trip is False
     assert c.solver.step == 0.005 and c.solver.spectral_radius == 0.7 and c.solver.step_halvings == 1
     assert c.output.folder == Path("out") and c.output.sample_every == 0.1

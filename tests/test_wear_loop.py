@@ -63,16 +63,19 @@ def test_bad_settings():
 
 def test_a_step_cut_short_builds_its_profiles_once_at_the_depth_applied(settings):
     """A large Δd whose step is cut short (here by a stop at a chosen mileage) is checked at the
-    depth it applies, not at the full Δd: 0.4 mm of this wear is jagged at the flange (the
-    curvature guard of worn_profile), 0.1 mm of it is not."""
+    depth it applies, not at the full Δd: with a guard of 60 1/m, 0.4 mm of this wear is jagged
+    (the curvature guard of worn_profile: it changes the surface curvature by about 107 1/m),
+    0.1 mm of it (28 1/m) is not."""
     simulate, _ = _simulate_factory()
-    dd = 4e-4
+    dd, guard = 4e-4, 60.0
     with pytest.raises(WearError, match="jagged"):
-        wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=dd, max_iterations=1), settings)
-    one = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=1e-4, max_iterations=1), settings)
+        wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=dd, max_iterations=1,
+                                                        max_curvature_change=guard), settings)
+    one = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=1e-4, max_iterations=1,
+                                                          max_curvature_change=guard), settings)
     stop = one.iterations[0].step_distance
     res = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=dd, max_iterations=1,
-                                                          stops=(stop,)), settings)
+                                                          stops=(stop,), max_curvature_change=guard), settings)
     assert res.mileage == pytest.approx(stop, rel=1e-12)
     assert res.iterations[0].depth.max() == pytest.approx(1e-4, rel=1e-9)
     np.testing.assert_allclose(res.iterations[0].profiles_dr, one.iterations[0].profiles_dr, rtol=0, atol=1e-15)
@@ -83,12 +86,14 @@ def test_the_update_that_ends_the_run_is_not_held_to_the_curvature_guard(setting
     mileage is not run again, so it is applied as the smoothed wear gives it (one pass per trip,
     the study's case), while the same layer before the end still stops the run."""
     simulate, _ = _simulate_factory()
-    dd = 4e-4
+    dd, guard = 4e-4, 60.0          # 0.4 mm of this wear changes the curvature by about 107 1/m
     probe = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=1e12, delta_d=1e-4, max_iterations=1), settings)
     d_full = 4.0 * probe.iterations[0].step_distance          # the mileage of one 0.4 mm step
     with pytest.raises(WearError, match="jagged"):               # not the last: 2 steps
-        wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=2.0 * d_full, delta_d=dd), settings)
-    res = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=0.999 * d_full, delta_d=dd), settings)
+        wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=2.0 * d_full, delta_d=dd,
+                                                        max_curvature_change=guard), settings)
+    res = wear_loop(simulate, [s1002()] * 8, LoopSettings(mileage=0.999 * d_full, delta_d=dd,
+                                                          max_curvature_change=guard), settings)
     assert len(res.iterations) == 1 and res.stop_reason == "mileage"
     assert res.iterations[0].depth.max() == pytest.approx(0.999 * dd, rel=1e-9)
     # the wear is the pass's, scaled to the mileage: 0.999 x 4 x the 0.1 mm step's area

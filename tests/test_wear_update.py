@@ -7,7 +7,7 @@ import pytest
 from railwear.contact.profiles import s1002
 from railwear.wear.depth import ProfileGrid, wear_area
 from railwear.wear.errors import WearError
-from railwear.wear.update import (scale_to_step, smooth_depth, smoothing_window, update_profiles,
+from railwear.wear.update import (scale_to_step, smooth_depth, smoothing_window, surface_curvature, update_profiles,
                          worn_profile)
 
 
@@ -44,6 +44,28 @@ def test_smoothing_preserves_wear_area(grid):
     assert np.abs(np.diff(s, 2)).max() < 0.2 * np.abs(np.diff(d, 2)).max()    # smoother
     both = smooth_depth(np.stack([d, 2 * d]), grid)
     np.testing.assert_allclose(both[1], 2 * both[0])
+
+
+def test_smoothing_twice_rounds_the_edges_of_a_flange_band(grid):
+    """A flange band with sharp edges (the edge of a contact patch that stays at one lateral
+    position) smoothed once with a window of n nodes has kinks at the ends of its ramps: a second
+    difference of peak/n at one node, i.e. a curvature change of peak/(n h²). Smoothed twice (the
+    default) the ramp is rounded: peak/n², n times less. The area is the same either way."""
+    d = np.zeros(grid.n)
+    i = int(np.argmin(np.abs(grid.y - 0.010)))
+    d[i - 12:i + 13] = 1e-5              # 2.6 mm wide, on the tread (nearly flat: dσ ≈ dy)
+    n = smoothing_window(d, grid.y, window=0.7e-3)
+    assert n == 7
+    once = smooth_depth(d, grid, window=0.7e-3, passes=1)
+    twice = smooth_depth(d, grid, window=0.7e-3)
+    kink_once = np.abs(np.diff(once, 2)).max() / once.max()
+    kink_twice = np.abs(np.diff(twice, 2)).max() / twice.max()
+    assert kink_once == pytest.approx(1 / n, rel=0.2)
+    assert kink_twice == pytest.approx(1 / n ** 2, rel=0.3)
+    for s in (once, twice):
+        assert wear_area(s, grid) == pytest.approx(wear_area(d, grid), rel=1e-9)
+    with pytest.raises(WearError, match="passes"):
+        smooth_depth(d, grid, passes=0)
 
 
 def test_window_larger_than_profile_raises(grid):
@@ -109,6 +131,27 @@ def test_guard_rails(prof, grid):
         worn_profile(prof, bump(grid.y, 0.0, 0.01, 1e-3), grid)   # 1 mm in one step
     with pytest.raises(WearError, match="depth"):
         worn_profile(prof, np.zeros(5), grid)
+
+
+@pytest.mark.parametrize("y_c", [0.0, -0.0393])         # the tread; the flange face (slope 2.75)
+def test_jagged_guard_measures_the_surface_curvature_not_the_height(prof, grid, y_c):
+    """A smooth layer W = W0 exp(-σ²/2s²) (σ arc length, W0 = 20 µm, s = 1 mm) changes the
+    surface curvature by W0/s² = 20 1/m at its centre, on the tread as on the flange face. The
+    guard measures that curvature (within 10 %): it trips at 0.8 × 20 1/m and passes at 1.25 ×.
+    The height's second derivative, the guard's former measure, is 24 times larger on the flange
+    face (481 1/m): it refused a 0.3 mm-worn flange root at 229 km in the issue 19 proxy run."""
+    y, h = grid.y, float(grid.y[1] - grid.y[0])
+    stretch = math.hypot(1.0, float(prof.slope_at(y_c)))
+    W0, s = 2e-5, 1e-3
+    W = W0 * np.exp(-((y - y_c) * stretch) ** 2 / (2 * s * s))
+    expected = W0 / s ** 2
+    new = worn_profile(prof, W, grid, max_curvature_change=1.25 * expected)
+    dk = np.abs(surface_curvature(new.dr_at(y), h) - surface_curvature(prof.dr_at(y), h)).max()
+    assert dk == pytest.approx(expected, rel=0.10)
+    with pytest.raises(WearError, match="depth.*jagged"):
+        worn_profile(prof, W, grid, max_curvature_change=0.8 * expected)
+    old = np.abs(np.diff(new.dr_at(y) - prof.dr_at(y), 2)).max() / h ** 2
+    assert old / dk == pytest.approx(stretch ** 3, rel=0.15)        # (1 + r′²)^(3/2)
 
 
 def test_update_profiles_end_to_end(prof, grid):

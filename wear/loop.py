@@ -39,7 +39,7 @@ from railwear.wear.limits import LIMIT_NAMES, limit_crossings, limits_reached
 from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
 from railwear.wear.step_control import StepControl, next_depth_step, wear_rate_change
-from railwear.wear.update import update_profiles
+from railwear.wear.update import DEFAULT_SMOOTHING_PASSES, update_profiles
 
 __all__ = ["Leg", "LoopSettings", "Iteration", "LoopResult", "LoopState", "wear_loop", "STOP_REASONS"]
 
@@ -73,7 +73,9 @@ class LoopSettings:
     ``max_iterations`` (steps), ``step_control`` (None: fixed Δd; a
     :class:`wear.step_control.StepControl`: adaptive), ``limits`` (EN 15313, default
     :class:`wear.flange.FlangeLimits`), ``stop_at_limit``, ``stop_on`` (names of
-    :data:`wear.limits.LIMIT_NAMES`), ``stops`` (mileages [m] a step ends at)."""
+    :data:`wear.limits.LIMIT_NAMES`), ``stops`` (mileages [m] a step ends at),
+    ``max_curvature_change`` [1/m] the jagged-profile guard of :func:`wear.update.worn_profile`,
+    ``smoothing_passes`` the moving-average passes (:func:`wear.update.smooth_depth`)."""
 
     mileage: float
     delta_d: float = 1e-5
@@ -86,12 +88,17 @@ class LoopSettings:
     stop_at_limit: bool = False
     stop_on: tuple = LIMIT_NAMES
     stops: tuple = ()
+    max_curvature_change: float = 500.0
+    smoothing_passes: int = DEFAULT_SMOOTHING_PASSES
 
     def __post_init__(self):
-        for name, lo in (("mileage", 0.0), ("delta_d", 0.0), ("window_fraction", 0.0)):
+        for name, lo in (("mileage", 0.0), ("delta_d", 0.0), ("window_fraction", 0.0),
+                         ("max_curvature_change", 0.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
                 raise WearError(name, f"must be a finite number > {lo:g}, got {v!r}")
+        if not (isinstance(self.smoothing_passes, int) and self.smoothing_passes >= 1):
+            raise WearError("smoothing_passes", f"must be an int >= 1, got {self.smoothing_passes!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise WearError("max_iterations", f"must be an int >= 1, got {self.max_iterations!r}")
         legs = tuple(leg if isinstance(leg, Leg) else Leg(str(leg)) for leg in self.legs)
@@ -281,9 +288,11 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
             delta_d = state.delta_d
             # a step that reaches the target ends the run: its update is not run again, so it is
             # applied as the smoothed wear gives it (update_profiles ends_run; a one-pass trip's
-            # 0.04 mm layer at the flange tip exceeds the curvature guard that suits 0.01 mm steps)
+            # 0.04 mm layer at the flange tip may exceed the curvature guard that suits 0.01 mm steps)
             upd = update_profiles(profiles, depth, grids, cycle, delta_d, window_fraction=settings.window_fraction,
-                                  max_distance=end - mileage, ends_run=end >= target * (1 - 1e-12))
+                                  max_distance=end - mileage, ends_run=end >= target * (1 - 1e-12),
+                                  max_curvature_change=settings.max_curvature_change,
+                                  smoothing_passes=settings.smoothing_passes)
             rate = upd.depth / upd.step_distance
             change = wear_rate_change(rate, state.rate) if state.rate is not None else math.nan
             nxt = delta_d if control is None else next_depth_step(delta_d, change, state.change, control,

@@ -1,7 +1,8 @@
 """Profile update of the wear loop: smoothing, step control and the worn profile (brief §6).
 
 Order used here (documented choice): the simulated depth is first **smoothed** (moving average,
-window 5 % of the wear band, odd number of nodes, area conserving), then **scaled** so that its
+window 5 % of the wear band, odd number of nodes, area conserving, applied twice: see
+:func:`smooth_depth`), then **scaled** so that its
 peak over all wheels equals the depth step Δd (0.01 mm, paper §3.2) -- smoothing first keeps a
 single noisy node from setting the step. The scale factor ``k = Δd / max W`` also scales the
 distance: the step represents ``k · D_sim`` of running (wear assumed linear in distance within a
@@ -11,7 +12,8 @@ flange back, -70 ... -65 mm) is kept unchanged, so the flange back stays fixed.
 
 Guard rails (:class:`WearError`, field "depth"): negative/non-finite depth, a step deeper than
 ``max_step_depth``, a worn surface that folds over (lateral coordinate no longer increasing:
-self-intersecting) and a jagged result (curvature change above ``max_curvature_change``).
+self-intersecting) and a jagged result (a change of the surface curvature above
+``max_curvature_change``).
 """
 from __future__ import annotations
 
@@ -26,10 +28,11 @@ from railwear.wear.depth import ProfileGrid, _arr
 from railwear.wear.errors import WearError
 
 __all__ = ["DEFAULT_DELTA_D", "StepScale", "ProfileUpdate", "scale_to_step", "smoothing_window",
-           "smooth_depth", "worn_profile", "update_profiles"]
+           "smooth_depth", "surface_curvature", "worn_profile", "update_profiles"]
 
 DEFAULT_DELTA_D = 1.0e-5          #: m, wear-depth step Δd = 0.01 mm [P §3.2]
 DEFAULT_WINDOW_FRACTION = 0.05    #: moving-average window / wear-band width [P §3.2]
+DEFAULT_SMOOTHING_PASSES = 2      #: moving-average passes (1: the paper's single one) [A, issue 19]
 
 
 @dataclass(frozen=True)
@@ -97,15 +100,25 @@ def smoothing_window(depth, y, window_fraction: float = DEFAULT_WINDOW_FRACTION,
 
 
 def smooth_depth(depth, grid: ProfileGrid, window_fraction: float = DEFAULT_WINDOW_FRACTION,
-                 window: float | None = None, band_threshold: float = 0.01) -> np.ndarray:
+                 window: float | None = None, band_threshold: float = 0.01,
+                 passes: int = DEFAULT_SMOOTHING_PASSES) -> np.ndarray:
     """Moving-average smoothing of the wear depth (n,) or (n_wheels, n) [m] on ``grid``.
 
     The window (odd, in nodes) is ``window_fraction`` (5 %) of each wheel's wear band, or the
     fixed length ``window`` [m]. The average is taken of the removed area per node ``W dσ`` and
     divided back by ``dσ``, so the wear area ∫ W dσ is conserved (exactly, unless the window
-    reaches the grid ends)."""
+    reaches the grid ends).
+
+    ``passes`` times, with the same window (default 2: a triangular kernel; 1 is the paper's
+    single moving average, §3.2). Why twice: one moving average of a narrow wear band (a flange
+    contact that stays at one lateral position) is a box with vertical edges, and 34 such steps
+    roughened a worn flange root into several contact points a few µm apart; in the issue 19
+    proxy that wheel lost contact over 22 % of a curve and derailed at 231 km, while the same
+    steps smoothed twice ran it without a retry."""
     if not isinstance(grid, ProfileGrid):
         raise WearError("grid", f"must be a ProfileGrid, not {type(grid).__name__}")
+    if not (isinstance(passes, int) and not isinstance(passes, bool) and passes >= 1):
+        raise WearError("passes", f"must be an int >= 1, got {passes!r}")
     d = _arr("depth", depth)
     if d.shape[-1] != grid.n or d.ndim not in (1, 2):
         raise WearError("depth", f"must be (n,) or (n_wheels, n) with n = {grid.n}, got {d.shape}")
@@ -119,9 +132,21 @@ def smooth_depth(depth, grid: ProfileGrid, window_fraction: float = DEFAULT_WIND
             out[r] = row
             continue
         area = row * grid.dsigma
-        sm = np.convolve(area, np.full(nodes, 1.0 / nodes), mode="same")
-        out[r] = sm / grid.dsigma
+        box = np.full(nodes, 1.0 / nodes)
+        for _ in range(passes):
+            area = np.convolve(area, box, mode="same")
+        out[r] = area / grid.dsigma
     return out.reshape(d.shape)
+
+
+def surface_curvature(dr, h: float) -> np.ndarray:
+    """Curvature κ = r''/(1 + r'²)^(3/2) [1/m] of the profile curve ``dr`` (n,) [m] sampled every
+    ``h`` [m], at the n - 2 inner nodes (central differences). It is the curvature of the surface
+    in the profile plane, the one the Hertz contact takes (brief §3), not the second derivative
+    of the height: on the flange face (slope ≈ 2.8) the two differ by a factor ≈ 26."""
+    d1 = (dr[2:] - dr[:-2]) / (2.0 * h)
+    d2 = (dr[2:] - 2.0 * dr[1:-1] + dr[:-2]) / (h * h)
+    return d2 / (1.0 + d1 * d1) ** 1.5
 
 
 def worn_profile(profile: WheelProfile, depth, grid: ProfileGrid | None = None, *,
@@ -134,8 +159,8 @@ def worn_profile(profile: WheelProfile, depth, grid: ProfileGrid | None = None, 
     points are interpolated (cubic) back onto the grid nodes; the original points outside the
     grid (flange back) are kept. Raises :class:`WearError` ("depth") if the depth is negative,
     non-finite or deeper than ``max_step_depth`` [m], if the worn surface folds over
-    (self-intersecting) or if the curvature of the removed layer exceeds
-    ``max_curvature_change`` [1/m] (jagged)."""
+    (self-intersecting) or if the wear changes the surface curvature (:func:`surface_curvature`)
+    anywhere by more than ``max_curvature_change`` [1/m] (jagged: a radius of 2 mm by default)."""
     if not isinstance(profile, WheelProfile):
         raise WearError("profile", f"must be a WheelProfile, not {type(profile).__name__}")
     grid = grid or ProfileGrid.for_profile(profile, *DEFAULT_WHEEL_GRID)
@@ -162,8 +187,7 @@ def worn_profile(profile: WheelProfile, depth, grid: ProfileGrid | None = None, 
                                  f"y = {y[i] * 1e3:.3f} mm: the depth varies too fast for the local "
                                  "surface curvature")
     dr_grid = CubicSpline(y_new, dr_new, bc_type="natural", extrapolate=True)(y)
-    change = dr_grid - dr
-    curv = np.abs(np.diff(change, 2)) / (h * h)
+    curv = np.abs(surface_curvature(dr_grid, h) - surface_curvature(dr, h))
     if curv.size and curv.max() > max_curvature_change:
         i = int(np.argmax(curv)) + 1
         raise WearError("depth", f"the worn profile is jagged near y = {y[i] * 1e3:.3f} mm "
@@ -192,7 +216,8 @@ class ProfileUpdate:
 
 def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DEFAULT_DELTA_D,
                     window_fraction: float = DEFAULT_WINDOW_FRACTION, window: float | None = None,
-                    max_distance: float | None = None, ends_run: bool = False, **worn_kw) -> ProfileUpdate:
+                    max_distance: float | None = None, ends_run: bool = False,
+                    smoothing_passes: int = DEFAULT_SMOOTHING_PASSES, **worn_kw) -> ProfileUpdate:
     """Smooth, scale to the depth step and apply the wear to each wheel.
 
     ``profiles`` one :class:`WheelProfile` per wheel, ``depth`` (n_wheels, n) [m] simulated over
@@ -202,14 +227,16 @@ def update_profiles(profiles, depth, grids, distance: float, delta_d: float = DE
     ``delta_d · max_distance / D_step`` (the worn profiles are built once, for the step applied).
     ``ends_run``: ``max_distance`` is the rest of the run, so a step cut to it is the run's last;
     its profiles are not run again and are not held to the curvature guard (which protects the
-    next dynamics pass's contact geometry). ``worn_kw`` go to :func:`worn_profile`."""
+    next dynamics pass's contact geometry). ``smoothing_passes`` as :func:`smooth_depth`
+    ``passes``; ``worn_kw`` go to :func:`worn_profile`."""
     profiles = list(profiles)
     grids = list(grids)
     d = _arr("depth", depth, 2)
     if not (len(profiles) == len(grids) == d.shape[0]):
         raise WearError("profiles", f"need one profile and grid per depth row ({d.shape[0]}), got "
                                     f"{len(profiles)} profiles and {len(grids)} grids")
-    sm = np.stack([smooth_depth(d[w], grids[w], window_fraction, window) for w in range(d.shape[0])])
+    sm = np.stack([smooth_depth(d[w], grids[w], window_fraction, window, passes=smoothing_passes)
+                   for w in range(d.shape[0])])
     step = scale_to_step(sm, distance, delta_d)
     if max_distance is not None:
         if not (isinstance(max_distance, (int, float)) and math.isfinite(max_distance) and max_distance > 0):
