@@ -11,6 +11,12 @@ the wear steps, dynamics passes and wall time of each. ``--stretch S0:S1`` (km) 
 The two runs go to ``--out`` (default a temporary folder) and resume from their checkpoints when
 interrupted.
 
+``compare FIXED.h5 ADAPTIVE.h5 [--at-km M]``: the same figures from two runs already made (result
+files, complete or failed, or the checkpoints of runs still going), at their common mileage (or
+``--at-km``): the profiles there (each run's wear interpolated linearly within its step, as the
+loop applies it), and the mileage at which the deepest wear of any wheel, and of each wheel,
+reaches 0.1, 0.2, ... mm.
+
 ``summary RESULT.h5 ...``: per result, the numbers of the closing note: at each ``profiles_at_km``
 the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
 uniformity of the tread wear (the coefficient of variation of the mean wear depth over the tread,
@@ -19,6 +25,7 @@ EN 15313 limit (mileage, limit, wheel) and the wall time.
 
     .venv/bin/python benchmarks/bench_longterm.py accuracy railwear/examples/ruebeland_longterm.toml [--km 2000]
         [--depth-mm 0.1] [--stretch 0:2.5] [--out DIR]
+    .venv/bin/python benchmarks/bench_longterm.py compare out/fixed.h5 out/adaptive.checkpoint.h5 [--at-km 400]
     .venv/bin/python benchmarks/bench_longterm.py summary out/ruebeland_longterm/*.h5
 
 Cost of a run (measured with ``nice`` beside a 2-core sweep, the two legs of
@@ -114,6 +121,72 @@ def accuracy(args) -> int:
     return 0
 
 
+def _steps(path) -> dict:
+    """Mileage (k+1,) [m] with 0 first, profiles dr (k+1, 8, n) [m] with the new ones first,
+    cumulative applied depth (k+1, 8, n) [m], steps' Δd (k,) [m] and wall times (k,) [s] of a
+    result file or a checkpoint."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        it = f["iterations"]
+
+        def field(*names):
+            for n in names:
+                if n in it:
+                    return it[n][:]
+            raise KeyError(f"{path}: none of {names} in its iterations")
+
+        depth = field("depth")
+        dr = field("dr", "profiles_dr")
+        # a checkpoint has no new profiles: NaN there (a mileage within the first step compares NaN)
+        dr0 = f["initial/dr"][:] if "initial/dr" in f else np.full_like(dr[0], np.nan)
+        return {"m": np.concatenate([[0.0], field("mileage_m", "mileage")]),
+                "dr": np.concatenate([dr0[None], dr]),
+                "cum": np.concatenate([np.zeros((1,) + depth.shape[1:]), np.cumsum(depth, axis=0)]),
+                "delta": field("delta_d_m", "delta_d"), "wall": field("wall_time_s", "wall_time")}
+
+
+def _at(r: dict, M: float, key: str) -> np.ndarray:
+    k = min(max(int(np.searchsorted(r["m"], M)) - 1, 0), r["m"].size - 2)
+    w = (M - r["m"][k]) / (r["m"][k + 1] - r["m"][k])
+    return r[key][k] + w * (r[key][k + 1] - r[key][k])
+
+
+def compare(args) -> int:
+    try:
+        fx, ad = _steps(args.fixed), _steps(args.adaptive)
+    except (OSError, KeyError) as exc:
+        print(f"bench_longterm compare: {exc}", file=sys.stderr)
+        return 2
+    M = min(fx["m"][-1], ad["m"][-1]) if args.at_km is None else args.at_km * 1e3
+    if M > min(fx["m"][-1], ad["m"][-1]) * (1 + 1e-9):
+        print(f"bench_longterm compare: --at-km {args.at_km:g} is beyond a run ({fx['m'][-1] / 1e3:.1f} / "
+              f"{ad['m'][-1] / 1e3:.1f} km)", file=sys.stderr)
+        return 2
+    nf, na = int(np.searchsorted(fx["m"], M)), int(np.searchsorted(ad["m"], M))
+    print(f"at {M / 1e3:.1f} km: fixed {nf} steps (median {np.median(fx['wall'][:nf]):.0f} s), adaptive {na} "
+          f"steps (median {np.median(ad['wall'][:na]):.0f} s), adaptive Δd {np.min(ad['delta'][:na]) * 1e3:.4f} … "
+          f"{np.max(ad['delta'][:na]) * 1e3:.4f} mm")
+    ddr = np.abs(_at(fx, M, "dr") - _at(ad, M, "dr"))
+    print(f"  profiles: largest difference {np.max(ddr) * 1e3:.4f} mm (accepted <= 0.02 mm): "
+          f"{'PASS' if np.max(ddr) <= 0.02e-3 else 'FAIL'}; per wheel {np.round(ddr.max(axis=1) * 1e3, 4)}")
+    peak_f = _at(fx, M, "cum").max()
+    for t_mm in np.arange(0.1, peak_f * 1e3 + 1e-9, 0.1):
+        t = t_mm * 1e-3
+        mf = mileage_to_depth(fx["m"], fx["cum"].max(axis=(1, 2)), t)
+        ma = mileage_to_depth(ad["m"], ad["cum"].max(axis=(1, 2)), t)
+        per = [(mileage_to_depth(fx["m"], fx["cum"][:, w].max(axis=1), t),
+                mileage_to_depth(ad["m"], ad["cum"][:, w].max(axis=1), t)) for w in range(fx["cum"].shape[1])]
+        rel = [b / a - 1 for a, b in per if math.isfinite(a) and math.isfinite(b) and a <= M and b <= M]
+        if not (math.isfinite(mf) and math.isfinite(ma)):
+            continue
+        worst = max(rel, key=abs) if rel else math.nan
+        print(f"  deepest wear {t_mm:.1f} mm: fixed {mf / 1e3:.1f} km, adaptive {ma / 1e3:.1f} km "
+              f"({100 * (ma / mf - 1):+.2f} %); worst wheel {100 * worst:+.2f} % of {len(rel)} "
+              f"(accepted within 2 %: {'PASS' if abs(worst) <= 0.02 and abs(ma / mf - 1) <= 0.02 else 'FAIL'})")
+    return 0
+
+
 def _tread_cv(depth_mean, y) -> float:
     sel = (y >= -0.020) & (y <= 0.040)
     d = depth_mean[sel]
@@ -157,6 +230,11 @@ def main(argv=None) -> int:
     a.add_argument("--stretch", default=None, metavar="S0:S1")
     a.add_argument("--out", default=None)
     a.set_defaults(func=accuracy)
+    c = sub.add_parser("compare", help="adaptive against fixed depth step, from two runs made")
+    c.add_argument("fixed", type=Path)
+    c.add_argument("adaptive", type=Path)
+    c.add_argument("--at-km", type=float, default=None)
+    c.set_defaults(func=compare)
     s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
     s.add_argument("results", type=Path, nargs="+")
     s.set_defaults(func=summary)
