@@ -611,8 +611,8 @@ class WearSection(BaseModel):
     smoothing_passes: int = Field(
         2, ge=1, le=10,
         description="How many times the moving average is applied, int in [1, 10]. Default 2 (a "
-                    "triangular kernel: one pass leaves a narrow flange band with vertical edges "
-                    "that roughen the worn flange root over many steps); 1 is the paper's. "
+                    "triangular kernel: one pass leaves kinks at the edges of a sharp flange band, "
+                    "which roughen the worn flange root over many steps); 1 is the paper's. "
                     "→ case.wear.smoothing_passes")
     mileage_km: float | None = Field(
         None, gt=0.0,

@@ -110,11 +110,12 @@ def smooth_depth(depth, grid: ProfileGrid, window_fraction: float = DEFAULT_WIND
     reaches the grid ends).
 
     ``passes`` times, with the same window (default 2: a triangular kernel; 1 is the paper's
-    single moving average, §3.2). Why twice: one moving average of a narrow wear band (a flange
-    contact that stays at one lateral position) is a box with vertical edges, and 34 such steps
-    roughened a worn flange root into several contact points a few µm apart; in the issue 19
-    proxy that wheel lost contact over 22 % of a curve and derailed at 231 km, while the same
-    steps smoothed twice ran it without a retry."""
+    single moving average, §3.2). Why twice: a wear band with sharp edges (a flange contact that
+    stays at one lateral position) smoothed once keeps kinks at the ends of its ramps (a second
+    difference of peak/n, n the window in nodes; twice: peak/n²), and 34 such steps roughened a
+    worn flange root into several contact points a few µm apart; in the issue 19 proxy that wheel
+    lost contact over 22 % of a curve and derailed at 231 km, while the same steps smoothed twice
+    ran it without a retry."""
     if not isinstance(grid, ProfileGrid):
         raise WearError("grid", f"must be a ProfileGrid, not {type(grid).__name__}")
     if not (isinstance(passes, int) and not isinstance(passes, bool) and passes >= 1):
