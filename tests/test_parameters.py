@@ -121,6 +121,7 @@ def test_primary_validation_names_field(kwargs, field):
     (lambda: SgnssWagon(load_state="full"), "SgnssWagon.load_state"),
     (lambda: SgnssWagon(load_state="tare", n_spring_sets=0), "SgnssWagon.n_spring_sets"),
     (lambda: SgnssWagon(load_state="tare", wheel_rail_friction=2.0), "SgnssWagon.wheel_rail_friction"),
+    (lambda: SgnssWagon(load_state="tare", wheel_rail_damping=-1.0), "SgnssWagon.wheel_rail_damping"),
     (lambda: SgnssWagon(load_state="tare", primary=SideBearer()), "SgnssWagon.primary"),
 ])
 def test_other_validation_names_field(factory, field):

@@ -235,6 +235,18 @@ def test_saved_state_errors(table, straight_track, tmp_path):
         m.restore_state(st)
 
 
+def test_wheel_rail_damping_reaches_the_contact_law(table, straight_track):
+    """SgnssWagon.wheel_rail_damping is the c of N = N_Hertz + c·δ' (default 10 kN s/m)."""
+    from railwear.wagon_model.wheel_rail import P_DAMP
+
+    m = WagonModel(SgnssWagon("tare"), table, straight_track, 8.0)
+    assert m.contact.par[P_DAMP] == 10e3
+    m.close()
+    m = WagonModel(SgnssWagon("tare", wheel_rail_damping=2e5), table, straight_track, 8.0)
+    assert m.contact.par[P_DAMP] == 2e5
+    m.close()
+
+
 def test_wheel_clearance_and_lift_limit(table, straight_track):
     """Loaded wheels: clearance = minus the vertical Hertz approach (~0.1 mm at 100 kN), lift 0;
     a lift limit below that stops the run at once with a DerailmentError naming the wheel."""

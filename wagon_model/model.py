@@ -287,7 +287,8 @@ class WagonModel:
         # contact element (also gives the packed track used by the drive)
         r0 = wagon.wheel_radius
         par = parameters(mu=wagon.wheel_rail_friction if mu is None else mu, poisson=wagon.poisson_ratio,
-                         nominal_radius=r0, datum_offset=wagon.back_to_back / 2 + 0.070)
+                         contact_damping=wagon.wheel_rail_damping, nominal_radius=r0,
+                         datum_offset=wagon.back_to_back / 2 + 0.070)
         ct = creep if creep is not None else creep_table(wagon.poisson_ratio)
         x0 = start.x0
         self.contact = WheelRailElement(self.mbs, ei, [w[0] for w in self.wheelsets], self.packed, track_sample, ct,

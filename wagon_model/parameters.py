@@ -508,6 +508,7 @@ class SgnssWagon:
     back_to_back: float = 1.360            # flange-back spacing [m] — [P]
     wheel_rail_friction: float = 0.35      # [-] — [P]
     poisson_ratio: float = 0.28            # [-] — [P]
+    wheel_rail_damping: float = 10e3       # normal-contact damping c in N = N_Hertz + c·δ' [N s/m] — [A]
     secondary_damping: float = 10e3        # c_sx = c_sy = c_sz [N s/m] — [P]
     n_spring_sets: int = 16                # 2 per axlebox × 8 axleboxes — [P §2.2 / D]
     gravity: float = GRAVITY               # [m/s²] — [A]
@@ -527,6 +528,7 @@ class SgnssWagon:
             "back_to_back": dict(lo=1.0, hi=1.5), "wheel_rail_friction": dict(lo=0.0, hi=1.0),
             "poisson_ratio": dict(lo=0.0, hi=0.5, hi_open=True),
             "secondary_damping": dict(lo=0.0, lo_open=False), "gravity": _POS,
+            "wheel_rail_damping": dict(lo=0.0, lo_open=False),
         })
         if isinstance(self.n_spring_sets, bool) or not isinstance(self.n_spring_sets, int) \
                 or self.n_spring_sets <= 0:
