@@ -39,7 +39,7 @@ from railwear.wear.limits import LIMIT_NAMES, limit_crossings, limits_reached
 from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
 from railwear.wear.step_control import StepControl, next_depth_step, wear_rate_change
-from railwear.wear.update import DEFAULT_SMOOTHING_PASSES, update_profiles
+from railwear.wear.update import DEFAULT_MAX_CURVATURE_CHANGE, DEFAULT_SMOOTHING_PASSES, update_profiles
 
 __all__ = ["Leg", "LoopSettings", "Iteration", "LoopResult", "LoopState", "wear_loop", "STOP_REASONS"]
 
@@ -88,7 +88,7 @@ class LoopSettings:
     stop_at_limit: bool = False
     stop_on: tuple = LIMIT_NAMES
     stops: tuple = ()
-    max_curvature_change: float = 500.0
+    max_curvature_change: float = DEFAULT_MAX_CURVATURE_CHANGE
     smoothing_passes: int = DEFAULT_SMOOTHING_PASSES
 
     def __post_init__(self):
@@ -97,7 +97,8 @@ class LoopSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
                 raise WearError(name, f"must be a finite number > {lo:g}, got {v!r}")
-        if not (isinstance(self.smoothing_passes, int) and self.smoothing_passes >= 1):
+        if not (isinstance(self.smoothing_passes, int) and not isinstance(self.smoothing_passes, bool)
+                and self.smoothing_passes >= 1):
             raise WearError("smoothing_passes", f"must be an int >= 1, got {self.smoothing_passes!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise WearError("max_iterations", f"must be an int >= 1, got {self.max_iterations!r}")

@@ -33,6 +33,7 @@ __all__ = ["DEFAULT_DELTA_D", "StepScale", "ProfileUpdate", "scale_to_step", "sm
 DEFAULT_DELTA_D = 1.0e-5          #: m, wear-depth step Δd = 0.01 mm [P §3.2]
 DEFAULT_WINDOW_FRACTION = 0.05    #: moving-average window / wear-band width [P §3.2]
 DEFAULT_SMOOTHING_PASSES = 2      #: moving-average passes (1: the paper's single one) [A, issue 19]
+DEFAULT_MAX_CURVATURE_CHANGE = 500.0  #: 1/m, jagged-profile guard (a 2 mm radius) [A]
 
 
 @dataclass(frozen=True)
@@ -144,7 +145,7 @@ def surface_curvature(dr, h: float) -> np.ndarray:
     """Curvature κ = r''/(1 + r'²)^(3/2) [1/m] of the profile curve ``dr`` (n,) [m] sampled every
     ``h`` [m], at the n - 2 inner nodes (central differences). It is the curvature of the surface
     in the profile plane, the one the Hertz contact takes (brief §3), not the second derivative
-    of the height: on the flange face (slope ≈ 2.8) the two differ by a factor ≈ 26."""
+    of the height: on the flange face (slope 2.75) the two differ by a factor of 25."""
     d1 = (dr[2:] - dr[:-2]) / (2.0 * h)
     d2 = (dr[2:] - 2.0 * dr[1:-1] + dr[:-2]) / (h * h)
     return d2 / (1.0 + d1 * d1) ** 1.5
@@ -152,7 +153,7 @@ def surface_curvature(dr, h: float) -> np.ndarray:
 
 def worn_profile(profile: WheelProfile, depth, grid: ProfileGrid | None = None, *,
                  name: str | None = None, max_step_depth: float = 0.5e-3,
-                 max_curvature_change: float = 500.0) -> WheelProfile:
+                 max_curvature_change: float = DEFAULT_MAX_CURVATURE_CHANGE) -> WheelProfile:
     """Remove the wear ``depth`` (n,) [m, normal to the surface, on ``grid``] from ``profile``.
 
     Each node (y, dr) moves by ``-W n`` with the outward normal ``n = (-dr', 1)/√(1+dr'²)``, i.e.
