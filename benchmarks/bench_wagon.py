@@ -65,7 +65,7 @@ from railwear.wagon_model.track import Track, arc, clothoid, straight
 from railwear.wagon_model.contact_tables import (F_A1, F_B1, F_D1, F_DELTA, F_GAP, F_LEVER, F_RADIUS, F_VALID,
                                                 F_WEIGHT, F_WHEEL_Y, dynamics_table)
 from railwear.wagon_model.track_arrays import T_CANT, T_HEAD, T_X, T_Y, T_YL, T_YR, T_ZL, T_ZR
-from railwear.wagon_model.wheel_rail import P_B0, P_DAMP, P_G, P_MU, P_NU, P_VMIN
+from railwear.wagon_model.wheel_rail import P_B0, P_DAMP, P_G, P_MU, P_NU, P_R0, P_VMIN
 
 V = 50 / 3.6
 
@@ -124,17 +124,21 @@ def numpy_contact(m: WagonModel, q, qt):
         Vn = max(abs(v @ t), par[P_VMIN])
         F, M = np.zeros(3), np.zeros(3)
         for side, sgn in ((0, 1.0), (1, -1.0)):
-            yw = y_rel - row[T_YL if side == 0 else T_YR]
+            # the zero-roll table read where the roll moved the nominal rolling point (the kernel
+            # also re-reads slots at their own radius, _roll_shift_slots: not done here)
+            yw = (y_rel - row[T_YL if side == 0 else T_YR] + par[P_R0] * math.sin(roll)
+                  - sgn * par[P_B0] * (1 - math.cos(roll)))
             z_irr = row[T_ZL if side == 0 else T_ZR]
             u = (yw - el.ty0) / el.tdy
             k = int(np.clip(math.floor(u), 0, el.fields.shape[2] - 2))
             tt = u - k
             fk = el.fields[i, 0, k, side] * (1 - tt) + el.fields[i, 0, k + 1, side] * tt
-            z0, r0_ = el.rigid[i, 0, k] * (1 - tt) + el.rigid[i, 0, k + 1] * tt
+            h = el.rigid[i, 0, k, side] * (1 - tt) + el.rigid[i, 0, k + 1, side] * tt
             ok = (el.fields[i, 0, k, side, :, F_VALID] > 0.5) & (el.fields[i, 0, k + 1, side, :, F_VALID] > 0.5)
-            delta_t = fk[:, F_DELTA] + sgn * r0_
+            delta_t = fk[:, F_DELTA] + sgn * roll
             cd, sd = np.cos(delta_t), np.sin(delta_t)
-            pen = (-(z_rel - z0) - (roll - r0_) * fk[:, F_LEVER] - fk[:, F_GAP] + z_irr) * cd
+            z_roll = par[P_R0] * (1 - math.cos(roll))
+            pen = (-(z_rel - h) - roll * fk[:, F_LEVER] - z_roll - fk[:, F_GAP] + z_irr) * cd
             ok &= pen > 0
             if not ok.any():
                 continue

@@ -317,8 +317,9 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         out_c = np.full(4, np.nan)
         for i in range(4):
             try:
+                # EN 15302: the rolling-radius difference of the wheelset at its solved roll
                 tab = contact_table(profiles[2 * i], rail_c, wheel_right=profiles[2 * i + 1], gauge=case.track.gauge,
-                                    flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius)
+                                    flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius, roll=None)
                 out_c[i] = table_conicity(tab)
             except (RailwearError, ValueError):     # a worn pair without a table or a turning point
                 pass

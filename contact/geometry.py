@@ -504,13 +504,18 @@ class WheelsetTrack:
             wheels.append(tuple(pts))
         return ContactState(float(y), float(yaw), float(rolls[0]), float(zs[0]), tuple(wheels))
 
-    def table(self, y_min: float = -15 * MM, y_max: float = 15 * MM, step: float = 0.05 * MM) -> "ContactTable":
-        """Precompute the contact geometry over [y_min, y_max] at ``step`` [m] (rigid, solved roll)."""
+    def table(self, y_min: float = -15 * MM, y_max: float = 15 * MM, step: float = 0.05 * MM,
+              roll: float | None = None) -> "ContactTable":
+        """Precompute the contact geometry over [y_min, y_max] at ``step`` [m]: rigid, with the
+        roll solved so that both wheels touch, or at the given ``roll`` [rad] for every y (then
+        only the lower wheel touches; the other's gaps are its clearance)."""
         if not (step > 0 and y_max > y_min):
             raise ContactError(f"table range [{y_min}, {y_max}] / step {step} is invalid")
+        if roll is not None and not (isinstance(roll, (int, float)) and math.isfinite(roll)):
+            raise ContactError(f"roll = {roll!r} must be a finite number [rad] or None")
         n = int(round((y_max - y_min) / step)) + 1
         y = y_min + step * np.arange(n)
-        yv, rolls, zs, ns, idx, gaps, Ys = self.sweep(y)
+        yv, rolls, zs, ns, idx, gaps, Ys = self.sweep(y, roll)
         if np.any(~np.isfinite(rolls)) or np.any(ns == 0):
             bad = y[np.argmax(~np.isfinite(rolls) | np.any(ns == 0, axis=1))]
             raise ContactError(f"no rigid contact at y = {bad / MM:.2f} mm: the table range exceeds "
@@ -549,7 +554,8 @@ def _gauge_point(yr: np.ndarray, zr: np.ndarray, depth: float, name: str) -> flo
 
 @dataclass(frozen=True, eq=False)
 class ContactTable:
-    """Contact geometry precomputed over lateral displacement (rigid contact, solved roll).
+    """Contact geometry precomputed over lateral displacement (rigid contact; roll solved, or
+    fixed: :meth:`WheelsetTrack.table`).
 
     Arrays are shaped ``(n_y,)`` or ``(n_y, 2, MAX_CONTACTS)`` (side 0 = left, 1 = right; slot 0
     the field-side-most point, NaN where a slot is unused); SI units as in :class:`ContactPoint`.

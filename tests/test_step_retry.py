@@ -3,12 +3,13 @@
 integrator's when it is gone at the smaller step, and stands when it is not.
 
 The numerical case is real: the tare wagon on the S-curve test line (R 150 m) with little
-numerical damping (generalized-alpha ρ∞ = 0.9) at a 10 ms step lifts its wheels off the rail
-in the first transition by 14–33 mm (unresolved flange impacts); at 5 ms no wheel lifts at all.
-Whether a 10 ms lift passes the 28 mm flange height is chaotic (it moved with a numpy/numba
-update: 26.4 mm), so the case stops a pass at a 5 mm lift (``[solver] lift_limit_mm``), which
-the 10 ms pass always exceeds and the 5 ms pass never reaches. (At the default ρ∞ = 0.7 both
-run through: the unresolved flange impacts are what numerical damping removes.)"""
+numerical damping (generalized-alpha ρ∞ = 0.9) at a 20 ms step lifts a wheel off the rail by
+11 mm (unresolved flange impacts); at 10 ms the largest lift is 0.6 mm, at 2.5 ms none. Whether
+a coarse-step lift passes the 28 mm flange height is chaotic, so the case stops a pass at a 5 mm
+lift (``[solver] lift_limit_mm``), which the 20 ms pass exceeds and the 10 ms pass does not reach.
+(At the default ρ∞ = 0.7 no wheel lifts at 5 or 2.5 ms: the unresolved flange impacts are what
+numerical damping removes.) Until the contact tables were built at zero roll (issue 19) the
+same happened one step size lower, at 10 ms against 5 ms."""
 from __future__ import annotations
 
 import logging
@@ -38,7 +39,7 @@ profile = "S1002"
 file = "{(EXAMPLES / 's_curve_r150.csv').as_posix()}"
 [track]
 irregularity = "none"
-model = "rigid"        # the numerical case above is the rigid track's (on the sleepers 5 ms derails too)
+model = "rigid"        # the numerical case above is the rigid track's
 gauge_mm = {gauge_mm}
 [solver]
 spectral_radius = 0.9
@@ -59,32 +60,33 @@ def _run(case, route, step, halvings):
 
 def test_a_derailment_gone_at_half_the_step_is_retried_and_logged(tmp_path, caplog):
     case, route = _s_curve(tmp_path)
-    # the premise: at 10 ms this pass derails (a wheel lifts off the rail in the first transition)
+    # the premise: at 20 ms this pass derails (a wheel lifts off the rail)
     with pytest.raises(DerailmentError, match="lifted") as info:
-        _run(case, route, 0.01, 0)
-    assert 100.0 < info.value.result.s[-1] < 200.0
+        _run(case, route, 0.02, 0)
+    assert 50.0 < info.value.result.s[-1] < 200.0
     with caplog.at_level(logging.WARNING, logger="railwear.wagon_model"):
-        run = _run(case, route, 0.01, 1)
-    assert run.step == pytest.approx(0.005)
-    # the first retry: the 10 ms failure above, run again at 5 ms (the reverse curve's transition
-    # may need a second one: each retry is a 10 ms failure run again at 5 ms)
-    assert run.retried and all(r[0] == pytest.approx(0.01) and r[4] == pytest.approx(0.005)
+        run = _run(case, route, 0.02, 1)
+    assert run.step == pytest.approx(0.01)
+    # the first retry: the 20 ms failure above, run again at 10 ms (the reverse curve's transition
+    # may need a second one: each retry is a 20 ms failure run again at 10 ms)
+    assert run.retried and all(r[0] == pytest.approx(0.02) and r[4] == pytest.approx(0.01)
                                and "lifted" in r[1] for r in run.retried)
     (h, message, s_from, s_to, h_used) = run.retried[0]
     s_fail = float(info.value.result.s[-1])
-    # from the older of the last two checkpoints (every 100 m from the start at s = 10 m) to 50 m
-    # past the failure: only that part ran at 5 ms
-    assert s_fail - 200.0 <= s_from <= s_fail - 100.0 + 1.0 and s_to == pytest.approx(s_fail + 50.0, abs=1.0)
-    # the parts of the pass: 10 ms up to the failure, 5 ms from the checkpoint, 10 ms again
-    assert [p[2] for p in run.parts[:3]] == [0.01, 0.005, 0.01]
-    assert any("again at 5 ms" in r.getMessage() for r in caplog.records)
+    # from the older of the last two checkpoints (every 100 m from the start at s = 10 m; the start
+    # alone before 110 m) to 50 m past the failure: only that part ran at 10 ms
+    kept = list(np.arange(10.0, s_fail, 100.0))[-2:]
+    assert s_from == pytest.approx(kept[0], abs=1.0) and s_to == pytest.approx(s_fail + 50.0, abs=1.0)
+    # the parts of the pass: 20 ms up to the failure, 10 ms from the checkpoint, 20 ms again
+    assert [p[2] for p in run.parts[:3]] == [0.02, 0.01, 0.02]
+    assert any("again at 10 ms" in r.getMessage() for r in caplog.records)
     # the samples cover the whole stretch once, in order (the car body from 10 m in to 16 m
     # before the end)
     s = run.result.s
     assert np.all(np.diff(s) >= 0) and s[0] < 11.0 and s[-1] > 250.0 - 16.0 - 0.5
     assert run.distance == pytest.approx(250.0 - 10.0 - 16.0, abs=1.0)
     dt = np.diff(run.result.time)
-    assert dt.min() > 0 and dt.max() < 3 * np.median(dt)
+    assert dt.min() > 0 and dt.max() < 2 * 0.02 + 1e-9      # no gap over two 20 ms steps
 
 
 def test_a_derailment_at_every_step_stands_and_names_the_steps(tmp_path):
@@ -134,14 +136,15 @@ def test_step_halvings_must_be_a_count(tmp_path, bad):
 
 
 def test_a_retried_pass_is_recorded_in_the_result_file(tmp_path):
-    """``railwear run`` of the 10 ms case: complete, and the result file says which pass ran again
-    at which step and why (``Metadata.retried_passes``, ``railwear show``)."""
+    """``railwear run`` of the case at 5 ms (a case's step is at most 10 ms), where a wheel lifts
+    about 6 mm, stopped at a 2 mm lift (at 2.5 ms none lifts): complete, and the result file says
+    which pass ran again at which step and why (``Metadata.retried_passes``, ``railwear show``)."""
     import railwear
     from railwear.cases.results import read_summary
     from railwear.cases.run import run_case
 
     case, _ = _s_curve(tmp_path)
-    case = case.with_overrides({"solver.step_s": 0.01, "line.stretch_km": [0.0, 0.25],
+    case = case.with_overrides({"solver.step_s": 0.005, "solver.lift_limit_mm": 2.0, "line.stretch_km": [0.0, 0.25],
                                 "output.folder": str(tmp_path / "out"), "output.figures": False,
                                 "contact.fastrip_grid": [20, 20]})
     summary = run_case(case, quiet=True)
@@ -150,7 +153,7 @@ def test_a_retried_pass_is_recorded_in_the_result_file(tmp_path):
     assert lines                      # one or two (the second transition), as above
     for line in lines:
         assert line.startswith("iteration 1 forward: ") and "lifted" in line
-        assert line.endswith(" m ran again at 5 ms") and "at 10 ms; s = " in line
+        assert line.endswith(" m ran again at 2.5 ms") and "at 5 ms; s = " in line
         assert f"  retried at half the step: {line}" in read_summary(summary.result_file).lines()
 
 

@@ -104,3 +104,57 @@ def test_a_point_touching_at_both_nodes_carries_full_weight_between(a, inclinati
                     if vals[q, F_VALID] > 0.5 and vals[q, F_GAP] <= TOUCH_GAP)
             assert w >= 0.99, f"side {side}, y = {y / MM:.3f} mm: the touching points carry weight {w:.2f}"
     assert checked > 1000
+
+
+#: clearance errors of the wheel–rail kernel against the exact rigid geometry [m]: median and
+#: 95th percentile over the poses of test_kernel_clearance_at_any_pose_matches_the_exact_geometry
+CLEARANCE_MEDIAN_TOL, CLEARANCE_P95_TOL = 2e-6, 10e-6
+
+
+@pytest.mark.parametrize("a, inclination", [(1.00, "1/40"), (1.05, "1/20"), (0.94, "1/20")])
+def test_kernel_clearance_at_any_pose_matches_the_exact_geometry(a, inclination):
+    """The left wheel's clearance that the wheel–rail kernel records (``wheel_clearance``: the
+    smallest over its tabulated points) equals the exact one (the compiled contact search's
+    smallest vertical wheel–rail distance at that pose) for y = 4 … 9 mm every 12.5 µm, roll
+    φ = −4 … 6 mrad and heights from 0.1 mm into the rail to 0.2 mm above it: median ≤ 2 µm,
+    95th percentile ≤ 10 µm where either is below 0.3 mm (measured: 0.5–0.6 and 3.1–6.1 µm).
+
+    The tables before, at the roll solved for two-wheel contact with the lateral lever as the
+    roll coefficient, were off by 1.5–3.5 mm (median) on these poses, and by 12–101 µm (median)
+    and 0.54–0.55 mm (95th percentile) even within ±0.5 mrad of their own rigid roll: at the
+    flange their height and roll change by millimetres and milliradians between two nodes
+    0.05 mm apart, and a roll dφ also moves the wheel sideways by r·dφ, up the rail's 70° slope.
+    Without the second-order roll terms: 3–4 and 38–40 µm."""
+    from railwear.contact.creep_law import creep_table
+    from railwear.contact.geometry import WheelsetTrack, _min_gap
+    from railwear.wagon_model.contact_tables import DYNAMICS_GAP_TOLERANCE
+    from railwear.wagon_model.track_arrays import N_TRACK_FIELDS, pack_track
+    from railwear.wagon_model.wheel_rail import N_REC, R_CLEAR, SCRATCH_ROWS, SCRATCH_Z, parameters, wheelset_forces
+
+    wheel, rail = s1002_scaled(a), rail_60e1(inclination)
+    pk = pack_table(dynamics_table(wheel, rail, y_max=12 * MM))
+    left = WheelsetTrack(wheel, rail, gap_tolerance=DYNAMICS_GAP_TOLERANCE)._kernel_args()[0]
+    s_track = np.linspace(-50.0, 50.0, 1001)
+    flat = np.zeros_like(s_track)
+    trk, s0, ds = pack_track(dict(s=s_track, x=s_track, y=flat, heading=flat, cant_angle=flat, curvature=flat))
+    par, ct = parameters(), creep_table(0.28)
+    vals = np.empty((SCRATCH_ROWS, N_TAB_FIELDS))
+    zr, rec, f = np.empty(SCRATCH_Z), np.zeros((2, MAX_CONTACTS, N_REC)), np.zeros(9)
+    buf, ts = np.zeros(N_TRACK_FIELDS), np.zeros(6)
+    errors = []
+    for y in np.arange(4.0, 9.0, 0.0125) * MM:
+        for phi in np.arange(-4.0, 6.1, 2.0) * 1e-3:
+            c, s = math.cos(phi), math.sin(phi)
+            R = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+            touch = -_min_gap(left, y, 0.0, c, s)[0]            # the height at which it touches
+            for dz in (-0.1 * MM, 0.0, 0.2 * MM):
+                wheelset_forces(np.array([0.0, y, touch + dz]), R, np.array([10.0, 0.0, 0.0]),
+                                np.array([0.0, 10.0 / 0.46, 0.0]), 0.0, trk, s0, ds, pk.fields[None],
+                                pk.rigid[None], pk.y0, pk.dy, par, ct, f, rec, buf, vals, zr, ts)
+                clearance = rec[0, 0, R_CLEAR]
+                if min(dz, clearance) < 0.3 * MM:
+                    errors.append(abs(clearance - dz))
+    errors = np.array(errors)
+    assert errors.size > 5000
+    assert np.median(errors) <= CLEARANCE_MEDIAN_TOL, f"median {np.median(errors) * 1e6:.1f} µm"
+    assert np.percentile(errors, 95) <= CLEARANCE_P95_TOL, f"95th percentile {np.percentile(errors, 95) * 1e6:.1f} µm"

@@ -32,9 +32,24 @@ class PackedTable:
     """A contact table as contiguous arrays for the kernel (SI)."""
 
     fields: np.ndarray   #: (n_y, 2, MAX_CONTACTS, N_TAB_FIELDS)
-    rigid: np.ndarray    #: (n_y, 2): z0, roll0 of the rigid two-wheel contact
+    #: (n_y, 2): per wheel, the wheelset-centre height [m] at which that wheel touches its rail
+    #: at zero roll (the table's :data:`DYNAMICS_ROLL`); its points' ``F_GAP`` are relative to it
+    rigid: np.ndarray
     y0: float
     dy: float
+
+
+#: the roll [rad] (relative to the track plane) at which the dynamics' contact tables are built.
+#: Each wheel then has its own rigid-contact height h(y), whose slope is the contact's tan δ
+#: (≤ 2.8 at the flange). A table at the roll solved for two-wheel contact has one height and
+#: roll for both wheels, and they are nearly singular at the flange: a rigid wheelset can follow
+#: a lateral step dy there only by rolling about the other wheel, and the flange's roll
+#: coefficient l − r·tan δ (0.71 − 0.46·2.75 m) is close to the tread's, so dφ/dy reaches
+#: 15–65 rad/m (S1002 new / worn 421 km on 60E1 1:40: z +2.4 mm, roll +3.2 mrad between two
+#: nodes 0.05 mm apart). Interpolating that pose between nodes made clearances wrong by up to
+#: 2 mm and the contact forces non-conservative (the gradient of the clearance in y six times
+#: the flange's tan δ): the worn wheel gained energy and bounced off the rail [A]
+DYNAMICS_ROLL = 0.0
 
 
 #: gap tolerance of contact tables for the dynamics [m]: well above the largest Hertz approach
@@ -51,15 +66,17 @@ PROMINENCE_FADE = 5e-6
 
 
 def dynamics_table(wheel_left, rail, *, wheel_right=None, gauge=1.435, flange_back=1.360,
-                   nominal_radius=0.46, y_max=30e-3, step=0.05e-3) -> ContactTable:
-    """The contact table the dynamics uses for one wheelset (rigid, solved roll, gap tolerance
-    :data:`DYNAMICS_GAP_TOLERANCE`). Each wheel reads its own side of the table at its lateral
-    position relative to its own rail, which in a curve with gauge widening (up to 20 mm, paper
-    Eq. 1) differs from the wheelset's by half the widening: hence ±30 mm."""
+                   nominal_radius=0.46, y_max=30e-3, step=0.05e-3, roll=DYNAMICS_ROLL) -> ContactTable:
+    """The contact table the dynamics uses for one wheelset (rigid, at the roll
+    :data:`DYNAMICS_ROLL`, gap tolerance :data:`DYNAMICS_GAP_TOLERANCE`); ``roll=None`` solves
+    the roll for two-wheel contact instead (the equivalent conicity, EN 15302). Each wheel reads
+    its own side of the table at its lateral position relative to its own rail, which in a curve
+    with gauge widening (up to 20 mm, paper Eq. 1) differs from the wheelset's by half the
+    widening: hence ±30 mm."""
     from railwear.contact.geometry import WheelsetTrack
     wt = WheelsetTrack(wheel_left, rail, right_wheel=wheel_right, gauge=gauge, flange_back=flange_back,
                        nominal_radius=nominal_radius, gap_tolerance=DYNAMICS_GAP_TOLERANCE)
-    return wt.table(-y_max, y_max, step)
+    return wt.table(-y_max, y_max, step, roll=roll)
 
 
 #: a wheelset whose lowest position in the track is higher than this above its tread running [m]
@@ -171,16 +188,34 @@ def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: floa
 
     Slots are re-ordered so that each follows one physical contact point along y (tread, flange
     root, flange), which keeps the interpolation between table nodes meaningful; ``F_ID`` holds
-    the point's number (:func:`_track_slots`)."""
+    the point's number (:func:`_track_slots`).
+
+    The table must be built at the roll :data:`DYNAMICS_ROLL` (:func:`dynamics_table`). Per
+    wheel, ``rigid`` holds the height at which it touches and ``F_GAP`` its points' gaps above
+    that; ``F_LEVER`` is each point's roll coefficient ``L = l − s·tan δ·(r − r₀)`` [m]
+    (s = +1 left, −1 right; l its lateral lever, r its rolling radius): the kernel looks a wheel
+    up at ``y + r₀·φ``, where a roll φ has moved the wheel's points at the nominal radius r₀,
+    and the clearance of a point is ``F_GAP + (z − h) + L·φ``: the lift l·φ, less the rise of
+    the rail under the point's remaining lateral shift (r − r₀)·φ."""
+    if table.roll.size and not np.all(table.roll == DYNAMICS_ROLL):
+        raise ValueError(f"the dynamics needs a contact table at the roll {DYNAMICS_ROLL} rad "
+                         f"(dynamics_table), this one has {float(np.min(table.roll)):.3g}…"
+                         f"{float(np.max(table.roll)):.3g} rad")
     n = table.y.size
     f = np.zeros((n, 2, MAX_CONTACTS, N_TAB_FIELDS))
     valid = np.isfinite(table.wheel_y)
     A = np.where(valid, table.curvature_A, 1.0)
     B = np.where(valid, np.maximum(table.curvature_B, B_MIN), 1.0)
     a1, b1, _, d1 = hertz_patch_array(A, B, 1.0, youngs_modulus, poisson)
+    # per wheel: its own touching height and the gaps above it (at a fixed roll only the lower
+    # wheel touches at the table's common height)
+    g_min = np.nanmin(np.where(valid, table.gap, np.inf), axis=2)          # (n, 2)
+    sgn = np.array([1.0, -1.0])[None, :, None]
+    lever = table.track_y - table.y[:, None, None]
+    roll_coef = lever - sgn * np.tan(table.contact_angle) * (table.rolling_radius - table.nominal_radius)
     f[..., F_VALID] = valid
-    f[..., F_GAP] = np.where(valid, table.gap, 0.0)
-    f[..., F_LEVER] = np.where(valid, table.track_y - table.y[:, None, None], 0.0)
+    f[..., F_GAP] = np.where(valid, table.gap - g_min[..., None], 0.0)
+    f[..., F_LEVER] = np.where(valid, roll_coef, 0.0)
     f[..., F_WHEEL_Y] = np.where(valid, table.wheel_y, 0.0)
     f[..., F_RADIUS] = np.where(valid, table.rolling_radius, 0.0)
     f[..., F_DELTA] = np.where(valid, table.contact_angle, 0.0)
@@ -200,9 +235,21 @@ def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: floa
             has = j >= 0
             out[has, side, s] = f[np.nonzero(has)[0], side, j[has]]
             out[has, side, s, F_ID] = ident[has, s]
-    rigid = np.stack([table.z, table.roll], axis=1)
+    rigid = table.z[:, None] - g_min
     return PackedTable(np.ascontiguousarray(out), np.ascontiguousarray(rigid), float(table.y[0]), float(table.step))
 
+
+
+@kernel
+def _node_gap(fields, rigid, kk, side, q, y_node, y, h):
+    """Gap [m] of node ``kk``'s point in slot ``q`` above the height ``h`` (instead of the node's
+    own ``rigid[kk, side]``) at lateral position ``y``, to first order: the point's clearance
+    at (y, z, φ) is ``gap + (z − h) + L·φ`` with ``gap = gap_n + (h − h_n) − s·tan δ·(y − y_n)``
+    (s = +1 left, −1 right): a lateral step moves the wheel point over the rail's slope tan δ,
+    and the flange closes as the wheel moves towards its rail [A]."""
+    sgn = 1.0 if side == 0 else -1.0
+    return (fields[kk, side, q, F_GAP] + (h - rigid[kk, side])
+            - sgn * math.tan(fields[kk, side, q, F_DELTA]) * (y - y_node))
 
 
 @kernel
@@ -213,6 +260,13 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
     different points, each with its own node's geometry, the ending one fading out over the first
     half of the interval in entry ``q``, the starting one in over the second half in entry
     ``q + n_slots`` (``vals`` has 2·n_slots rows; the second row is invalid unless so used).
+    ``zr`` receives the wheel's touching height h(y) [m], interpolated, and the table's roll 0.
+
+    The clearance of every entry is ``F_GAP + (z − zr[0]) + F_LEVER·φ`` at the wheelset
+    height z and roll φ (:func:`pack_table`). A point in the table at one node only (or one of
+    two points sharing a slot) keeps its own node's height: its ``F_GAP`` is re-referred to
+    ``zr[0]`` (:func:`_node_gap`), so it does not penetrate where the wheel's height changes
+    between the nodes (by up to 0.14 mm at the tread-to-flange step).
     Returns False when ``y`` is outside the table."""
     n = fields.shape[0]
     u = (y - y0) / dy
@@ -224,8 +278,10 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
         k, t, inside = n - 2, 1.0, False
     else:
         t = u - k
-    zr[0] = rigid[k, 0] * (1 - t) + rigid[k + 1, 0] * t
-    zr[1] = rigid[k, 1] * (1 - t) + rigid[k + 1, 1] * t
+    y_k = y0 + k * dy
+    h = rigid[k, side] * (1 - t) + rigid[k + 1, side] * t
+    zr[0] = h
+    zr[1] = 0.0
     for q in range(fields.shape[2]):
         v0 = fields[k, side, q, F_VALID] > 0.5
         v1 = fields[k + 1, side, q, F_VALID] > 0.5
@@ -245,17 +301,20 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j]
                 vals[m2, j] = fields[k + 1, side, q, j]
+            vals[q, F_GAP] = _node_gap(fields, rigid, k, side, q, y_k, y, h)
+            vals[m2, F_GAP] = _node_gap(fields, rigid, k + 1, side, q, y_k + dy, y, h)
             vals[q, F_WEIGHT] *= max(0.0, 1.0 - 2.0 * t)
             vals[m2, F_WEIGHT] *= max(0.0, 2.0 * t - 1.0)
         elif v0 and v1:
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j] * (1 - t) + fields[k + 1, side, q, j] * t
         elif v0 or v1:
-            # the point exists at one node only: its geometry from that node, its weight ramped
-            # to zero across the interval (it enters/leaves the table)
+            # the point exists at one node only: its geometry and height from that node, its
+            # weight ramped to zero across the interval (it enters/leaves the table)
             kk = k if v0 else k + 1
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[kk, side, q, j]
+            vals[q, F_GAP] = _node_gap(fields, rigid, kk, side, q, y_k + (kk - k) * dy, y, h)
             vals[q, F_WEIGHT] *= (1 - t) if v0 else t
         else:
             vals[q, F_VALID] = 0.0

@@ -343,7 +343,7 @@ class WagonModel:
                 j = int(np.argmin(np.abs(t.y)))
                 loaded.append(float(t.z[j]) - self._static_approach(t, j, Q0, E, wagon.poisson_ratio))
             for p, h in zip(pk[1:], loaded[1:]):
-                p.rigid[:, 0] -= h - loaded[0]
+                p.rigid[...] -= h - loaded[0]       # both wheels' touching heights
 
     def _youngs_modulus(self) -> float:
         """E [Pa] of wheel and rail steel from the kernel's G = 82 GPa and the wagon's ν."""
@@ -552,6 +552,7 @@ class WagonModel:
 
         ok = np.isfinite(table.gap[k, 0])
         gap = table.gap[k, 0, ok]
+        gap = gap - gap.min()       # above the left wheel's own touching point (a fixed-roll table)
         A = table.curvature_A[k, 0, ok]
         B = np.maximum(table.curvature_B[k, 0, ok], 0.5)
         cd = np.cos(table.contact_angle[k, 0, ok])

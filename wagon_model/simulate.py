@@ -65,7 +65,7 @@ def table_key(wheel_left, rail, wheel_right=None, **options) -> str:
     h = hashlib.sha256()
     for p in (wheel_left, wheel_left if wheel_right is None else wheel_right, rail):
         _profile_bytes(h, p)
-    h.update(repr(sorted((k, float(v)) for k, v in options.items())).encode())
+    h.update(repr(sorted((k, None if v is None else float(v)) for k, v in options.items())).encode())
     return h.hexdigest()
 
 

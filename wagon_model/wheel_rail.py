@@ -7,11 +7,12 @@ For every wheelset the kernel (numba) does, per right-hand-side evaluation:
    track cant angle (superelevation, right rail higher for ``cant > 0``);
 2. expresses the wheelset pose in that frame: lateral ``y``, height ``z``, roll (about ``t``) and
    yaw;
-3. per wheel looks up the rigid contact table (:class:`contact.geometry.ContactTable`) at the
-   wheel's own lateral position relative to its rail (lateral rail irregularity subtracted), and for
+3. per wheel looks up its side of the rigid contact table (:class:`contact.geometry.ContactTable`,
+   built at zero roll: :func:`wagon_model.contact_tables.pack_table`) at the wheel's own lateral
+   position relative to its rail (lateral rail irregularity subtracted, plus r₀·roll), and for
    every tabulated contact point (tread, flange root, flange) computes the elastic normal
-   penetration from the wheelset's vertical/roll deviation from the rigid configuration, the
-   tabulated gap and the vertical rail irregularity;
+   penetration from the wheelset's height above the wheel's touching height, the point's gap
+   and roll coefficient, and the vertical rail irregularity;
 4. normal force: Hertz ``N = (δ/δ₁)^{3/2}`` with the table's curvatures (δ₁ = approach at 1 N,
    semi-axes ``a = a₁N^{1/3}``, ``b = b₁N^{1/3}``) plus the contact damping ``c_n·δ̇`` (paper
    Table 2: 10 kNs/m), never negative;
@@ -104,6 +105,10 @@ class ContactBuffers(NamedTuple):
     ft: np.ndarray        #: (3 n_ws,) forces on the sleepers (written; zeros on a rigid track)
 
 
+#: rows of the ``vals`` and length of the ``zr`` scratch of :func:`wheelset_forces`
+SCRATCH_ROWS, SCRATCH_Z = 2 * MAX_CONTACTS, 2
+
+
 @kernel
 def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, tdy, par, ct, f_out, rec,
                     buf, vals, zr, ts):
@@ -113,7 +118,7 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
     angular velocity. Writes the global force (3,) and the body-local torque (3,) into
     ``f_out[0:6]`` and per wheel and slot the record ``rec[2, MAX_CONTACTS, N_REC]``. The table
     is the wheelset's own (its left and right wheel profiles may differ, e.g. worn). ``buf``,
-    ``vals``, ``zr`` are scratch arrays (N_TRACK_FIELDS,), (2·MAX_CONTACTS, N_TAB_FIELDS), (2,).
+    ``vals``, ``zr`` are scratch arrays (N_TRACK_FIELDS,), (SCRATCH_ROWS, N_TAB_FIELDS), (SCRATCH_Z,).
     ``fields``/``rigid`` hold one table per rail inclination (K, …), chosen by ``T_INCL``.
     ``ts`` (6,): the state of the sleeper under the wheelset (discrete track: lateral and
     vertical displacement [m] and roll [rad] in the canted track frame, then their rates; zeros
@@ -147,7 +152,7 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
     w0, w1, w2 = mv(R, w_loc[0], w_loc[1], w_loc[2])
     V = dot(v[0], v[1], v[2], t0, t1, t2)
     Vn = max(abs(V), par[P_VMIN])
-    mu, G, nu, cdamp, b0 = par[P_MU], par[P_G], par[P_NU], par[P_DAMP], par[P_B0]
+    mu, G, nu, cdamp, b0, r0 = par[P_MU], par[P_G], par[P_NU], par[P_DAMP], par[P_B0], par[P_R0]
     F0 = F1 = F2 = 0.0
     M0 = M1 = M2 = 0.0
     T0 = T1 = T2 = 0.0     # on the sleeper: lateral, vertical force, roll moment
@@ -164,7 +169,13 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
         sgn = 1.0 if side == 0 else -1.0
         y_irr = buf[T_YL] if side == 0 else buf[T_YR]
         z_irr = buf[T_ZL] if side == 0 else buf[T_ZR]
-        yw = y_rel - y_irr
+        # the table is at zero roll: a roll φ has moved the wheel's nominal rolling-circle point
+        # (b₀ from the centre, r₀ below it) sideways by r₀·sin φ − s·b₀·(1 − cos φ) and up by
+        # s·b₀·sin φ + r₀·(1 − cos φ); the lift enters through each point's roll coefficient
+        # (contact_tables.pack_table), the second-order terms as they are (13 µm sideways, 8 µm
+        # up at 6 mrad: 37 µm of clearance at the flange) [A]
+        yw = y_rel - y_irr + r0 * math.sin(roll) - sgn * b0 * (1.0 - math.cos(roll))
+        z_roll = r0 * (1.0 - math.cos(roll))
         clearance = np.inf
         for q in range(MAX_CONTACTS):
             for j in range(N_REC):
@@ -183,10 +194,10 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
                 o = e + MAX_CONTACTS if e < MAX_CONTACTS else e - MAX_CONTACTS
                 own = vt[o, F_VALID] < 0.5 or (vt[e, F_WEIGHT] > vt[o, F_WEIGHT] if e < MAX_CONTACTS
                                                 else vt[e, F_WEIGHT] >= vt[o, F_WEIGHT])
-                lever = vt[e, F_LEVER]
-                delta_t = vt[e, F_DELTA] + sgn * zt[1]
+                roll_coef = vt[e, F_LEVER]
+                delta_t = vt[e, F_DELTA] + sgn * roll
                 cd, sd = math.cos(delta_t), math.sin(delta_t)
-                dz = (z_rel - zt[0]) + (roll - zt[1]) * lever
+                dz = (z_rel - zt[0]) + roll * roll_coef + z_roll
                 if dominant:
                     clearance = min(clearance, dz + vt[e, F_GAP] - z_irr)
                 pen = (-dz - vt[e, F_GAP] + z_irr) * cd
@@ -290,8 +301,8 @@ def all_wheelsets(q, qt, data, io, tq, tqt):
     fo = np.empty(9)
     ts = np.empty(6)
     buf = np.empty(N_TRACK_FIELDS)
-    vals = np.empty((2 * MAX_CONTACTS, N_TAB_FIELDS))
-    zr = np.empty(2)
+    vals = np.empty((SCRATCH_ROWS, N_TAB_FIELDS))
+    zr = np.empty(SCRATCH_Z)
     R = np.empty((3, 3))
     for i in range(n_ws):
         o = 6 * i
@@ -402,8 +413,8 @@ def all_wheelsets_jacobian(q, qt, data, s_guess, f_ode2, f_ode2_t, J, tq, tqt):
     tt = np.empty(6)
     rec = np.empty((2, MAX_CONTACTS, N_REC))
     buf = np.empty(N_TRACK_FIELDS)
-    vals = np.empty((2 * MAX_CONTACTS, N_TAB_FIELDS))
-    zr = np.empty(2)
+    vals = np.empty((SCRATCH_ROWS, N_TAB_FIELDS))
+    zr = np.empty(SCRATCH_Z)
     pp = np.empty(3)
     vv = np.empty(3)
     ww = np.empty(3)
