@@ -201,7 +201,13 @@ def main(argv: list[str] | None = None) -> int:
         if not getattr(args, "func", None):
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
-        rc = _run(parser, args)
+        from railwear._interrupt import swallowed_interrupts
+
+        with swallowed_interrupts() as lost:
+            rc = _run(parser, args)
+        if lost and rc == EXIT_OK:      # a Ctrl-C that Python could not raise: still an interrupt
+            print(f"railwear {args.command}: interrupted", file=sys.stderr)
+            rc = EXIT_INTERRUPTED
         sys.stdout.flush()
         return rc
     except BrokenPipeError:

@@ -17,7 +17,7 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["deferred_interrupt", "InterruptFlag"]
+__all__ = ["deferred_interrupt", "InterruptFlag", "swallowed_interrupts"]
 
 
 class InterruptFlag:
@@ -61,3 +61,30 @@ def deferred_interrupt():
             signal.signal(signal.SIGINT, signal.default_int_handler)
         if flag.requested:
             raise KeyboardInterrupt from None
+
+
+@contextlib.contextmanager
+def swallowed_interrupts():
+    """Catch the Ctrl-C that Python cannot raise: a SIGINT that lands while a weakref callback
+    or ``__del__`` runs (e.g. ``WeakValueDictionary``'s removal during garbage collection) raises
+    its :class:`KeyboardInterrupt` there, and Python prints "Exception ignored in …" and goes
+    on, so the interrupt is lost and the command ends as if nothing happened. Inside the block
+    such an interrupt is not printed but counted; yields a list whose length is that count, for
+    the caller to treat the command as interrupted. Other unraisable exceptions go to the hook
+    that was there."""
+    import sys
+
+    seen: list = []
+    previous = sys.unraisablehook
+
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            seen.append(unraisable.object)
+            return
+        previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield seen
+    finally:
+        sys.unraisablehook = previous

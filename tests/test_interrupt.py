@@ -127,3 +127,31 @@ def test_ctrl_c_stops_a_serial_sweep_and_the_rerun_resumes(tmp_path, monkeypatch
     assert res.n_skipped == 1 and res.n_ran == 2 and res.n_failed == 0
     assert read_table_h5(sweep.table_paths()[1])["case"] == ["sw_001", "sw_002", "sw_003"]
     assert not [q for q in entries(tmp_path / "runs") if q.startswith(".")]
+
+
+def test_a_ctrl_c_that_python_swallows_still_interrupts_the_command(tmp_path, capsys, monkeypatch):
+    """A SIGINT that lands in a weakref callback raises its KeyboardInterrupt there, where Python
+    only prints "Exception ignored in …" and goes on (once seen in a serial sweep: it ran to the
+    end and exited 0). The command line counts such an interrupt: the run completes (its result
+    is whole), and the command says "interrupted" and exits 130, without the ignored-exception
+    text."""
+    import weakref
+
+    import railwear.cases.run as run_mod
+
+    class Held:
+        pass
+
+    real = run_mod.run_case
+
+    def run_case(*a, **k):
+        held = Held()
+        weakref.finalize(held, lambda: os.kill(os.getpid(), signal.SIGINT))
+        del held       # the finalizer runs here and the SIGINT's KeyboardInterrupt is raised inside it
+        return real(*a, **k)
+
+    monkeypatch.setattr(run_mod, "run_case", run_case)
+    rc = main(["-q", "run", str(tiny_case(tmp_path))])
+    assert rc == EXIT_INTERRUPTED
+    assert capsys.readouterr().err.strip() == "railwear run: interrupted"
+    assert [q for q in entries(tmp_path / "out") if q.endswith(".h5")]       # the run itself completed
