@@ -44,11 +44,12 @@ class PackedTable:
 #: (≤ 2.8 at the flange). A table at the roll solved for two-wheel contact has one height and
 #: roll for both wheels, and they are nearly singular at the flange: a rigid wheelset can follow
 #: a lateral step dy there only by rolling about the other wheel, and the flange's roll
-#: coefficient l − r·tan δ (0.71 − 0.46·2.75 m) is close to the tread's, so dφ/dy reaches
+#: coefficient l − r·tan δ (0.71 − 0.46·2.75 = −0.55 m) is close to the other wheel's tread's
+#: (−0.71 m), so dφ/dy reaches
 #: 15–65 rad/m (S1002 new / worn 421 km on 60E1 1:40: z +2.4 mm, roll +3.2 mrad between two
 #: nodes 0.05 mm apart). Interpolating that pose between nodes made clearances wrong by up to
-#: 2 mm and the contact forces non-conservative (the gradient of the clearance in y six times
-#: the flange's tan δ): the worn wheel gained energy and bounced off the rail [A]
+#: 2 mm and the contact forces non-conservative (the clearance's slope in y 95 there, the
+#: flange's tan δ 2.75): the worn wheel gained energy and bounced off the rail [A]
 DYNAMICS_ROLL = 0.0
 
 
