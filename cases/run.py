@@ -33,6 +33,10 @@ from railwear.contact.profiles import rail_by_name, s1002_scaled, wheel_by_name
 from railwear.wagon_model.route import build_route, stretch_problem
 
 
+#: half-range [m] of the solved-roll contact table the equivalent conicity is read from (EN 15302,
+#: ŷ = 3 mm: its turning points, with room for the zero crossing of a worn pair)
+CONICITY_TABLE_Y_MAX = 12e-3
+
 # ----------------------------------------------------------------------------------------------
 # building blocks
 # ----------------------------------------------------------------------------------------------
@@ -317,9 +321,12 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         out_c = np.full(4, np.nan)
         for i in range(4):
             try:
-                # EN 15302: the rolling-radius difference of the wheelset at its solved roll
+                # EN 15302: the rolling-radius difference of the wheelset at its solved roll, over
+                # ±12 mm (the 3 mm amplitude's turning points; a solved-roll table costs 6× a
+                # zero-roll one per node)
                 tab = contact_table(profiles[2 * i], rail_c, wheel_right=profiles[2 * i + 1], gauge=case.track.gauge,
-                                    flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius, roll=None)
+                                    flange_back=case.track.flange_back, nominal_radius=wg.wheel_radius, roll=None,
+                                    y_max=CONICITY_TABLE_Y_MAX)
                 out_c[i] = table_conicity(tab)
             except (RailwearError, ValueError):     # a worn pair without a table or a turning point
                 pass
