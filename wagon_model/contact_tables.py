@@ -45,9 +45,8 @@ class PackedTable:
 #: roll for both wheels, and they are nearly singular at the flange: a rigid wheelset can follow
 #: a lateral step dy there only by rolling about the other wheel, and the flange's roll
 #: coefficient l − r·tan δ (0.71 − 0.46·2.75 = −0.55 m) is close to the other wheel's tread's
-#: (−0.71 m), so dφ/dy reaches
-#: 15–65 rad/m (S1002 new / worn 421 km on 60E1 1:40: z +2.4 mm, roll +3.2 mrad between two
-#: nodes 0.05 mm apart). Interpolating that pose between nodes made clearances wrong by up to
+#: (−0.71 m), so dφ/dy reaches 15–65 rad/m (S1002 new / worn 421 km on 60E1 1:40: z +2.4 mm,
+#: roll +3.2 mrad between two nodes 0.05 mm apart). Interpolating that pose between nodes made clearances wrong by up to
 #: 2 mm and the contact forces non-conservative (the clearance's slope in y 95 there, the
 #: flange's tan δ 2.75): the worn wheel gained energy and bounced off the rail [A]
 DYNAMICS_ROLL = 0.0
@@ -194,10 +193,11 @@ def pack_table(table: ContactTable, youngs_modulus: float = 210e9, poisson: floa
     The table must be built at the roll :data:`DYNAMICS_ROLL` (:func:`dynamics_table`). Per
     wheel, ``rigid`` holds the height at which it touches and ``F_GAP`` its points' gaps above
     that; ``F_LEVER`` is each point's roll coefficient ``L = l − s·tan δ·(r − r₀)`` [m]
-    (s = +1 left, −1 right; l its lateral lever, r its rolling radius): the kernel looks a wheel
-    up at ``y + r₀·φ``, where a roll φ has moved the wheel's points at the nominal radius r₀,
-    and the clearance of a point is ``F_GAP + (z − h) + L·φ``: the lift l·φ, less the rise of
-    the rail under the point's remaining lateral shift (r − r₀)·φ."""
+    (s = +1 left, −1 right; l its lateral lever, r its rolling radius): the kernel reads a wheel
+    at ``y + r₀·sin φ`` (and a second-order term), where a roll φ has moved the wheel's points at
+    the nominal radius r₀, and the clearance of a point is ``F_GAP + (z − h) + L·φ`` (and
+    r₀·(1 − cos φ), :func:`wagon_model.wheel_rail.wheelset_forces`): the lift l·φ, less the rise
+    of the rail under the point's remaining lateral shift (r − r₀)·φ."""
     if table.roll.size and not np.all(table.roll == DYNAMICS_ROLL):
         raise ValueError(f"the dynamics needs a contact table at the roll {DYNAMICS_ROLL} rad "
                          f"(dynamics_table), this one has {float(np.min(table.roll)):.3g}…"
