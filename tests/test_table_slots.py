@@ -158,3 +158,18 @@ def test_kernel_clearance_at_any_pose_matches_the_exact_geometry(a, inclination)
     assert errors.size > 5000
     assert np.median(errors) <= CLEARANCE_MEDIAN_TOL, f"median {np.median(errors) * 1e6:.1f} µm"
     assert np.percentile(errors, 95) <= CLEARANCE_P95_TOL, f"95th percentile {np.percentile(errors, 95) * 1e6:.1f} µm"
+
+
+def test_the_dynamics_refuses_a_table_at_the_solved_roll():
+    """pack_table needs the zero-roll table (dynamics_table); a table at the roll solved for
+    two-wheel contact (dynamics_table(roll=None), the conicity's) is refused, naming both."""
+    table = dynamics_table(s1002_scaled(1.0), rail_60e1("1/40"), y_max=8 * MM, roll=None)
+    with pytest.raises(ValueError, match=r"roll 0.0 rad \(dynamics_table\), this one has"):
+        pack_table(table)
+    zero = dynamics_table(s1002_scaled(1.0), rail_60e1("1/40"), y_max=8 * MM)
+    pk = pack_table(zero)
+    # each wheel's own touching height: at y = 0 both wheels touch (symmetric), at y = 5 mm the
+    # left wheel runs on a larger radius and its touching height is the higher one
+    k0, k5 = int(round((0.0 - pk.y0) / pk.dy)), int(round((5 * MM - pk.y0) / pk.dy))
+    assert pk.rigid[k0, 0] == pytest.approx(pk.rigid[k0, 1], abs=1e-9)
+    assert pk.rigid[k5, 0] > pk.rigid[k5, 1]
