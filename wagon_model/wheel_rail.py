@@ -165,6 +165,9 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
     k_tab = min(max(int(math.floor(u_incl)), 0), n_tab - 1)
     w_tab = u_incl - k_tab if k_tab + 1 < n_tab else 0.0
     n_blend = 2 if w_tab > 1e-12 else 1
+    # the roll's shift of a wheel's reading point and lift, once per wheelset (below)
+    c_roll = 1.0 - math.cos(roll)
+    y_roll, z_roll = r0 * math.sin(roll), r0 * c_roll
     for side in range(2):
         sgn = 1.0 if side == 0 else -1.0
         y_irr = buf[T_YL] if side == 0 else buf[T_YR]
@@ -174,8 +177,7 @@ def wheelset_forces(p, R, v, w_loc, s_guess, trk, s0, ds, fields, rigid, ty0, td
         # s·b₀·sin φ + r₀·(1 − cos φ); the lift enters through each point's roll coefficient
         # (contact_tables.pack_table), the second-order terms as they are (13 µm sideways, 8 µm
         # up at 6 mrad: 37 µm of clearance at the flange) [A]
-        yw = y_rel - y_irr + r0 * math.sin(roll) - sgn * b0 * (1.0 - math.cos(roll))
-        z_roll = r0 * (1.0 - math.cos(roll))
+        yw = y_rel - y_irr + y_roll - sgn * b0 * c_roll
         clearance = np.inf
         for q in range(MAX_CONTACTS):
             for j in range(N_REC):
