@@ -11,13 +11,14 @@ in the R 185 m 1:20 curve.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from railwear.contact.geometry import MAX_CONTACTS
 from railwear.contact.profiles import MM, rail_60e1, s1002_scaled
-from railwear.wagon_model.contact_tables import (F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS,
+from railwear.wagon_model.contact_tables import (F_D1, F_DELTA, F_GAP, F_ID, F_VALID, F_WEIGHT, F_WHEEL_Y, N_TAB_FIELDS,
                                                  _table_lookup, _track_slots, dynamics_table, pack_table)
 
 #: largest difference [deg] between a looked-up contact angle and the wheel profile's own slope
@@ -173,3 +174,60 @@ def test_the_dynamics_refuses_a_table_at_the_solved_roll():
     k0, k5 = int(round((0.0 - pk.y0) / pk.dy)), int(round((5 * MM - pk.y0) / pk.dy))
     assert pk.rigid[k0, 0] == pytest.approx(pk.rigid[k0, 1], abs=1e-9)
     assert pk.rigid[k5, 0] > pk.rigid[k5, 1]
+
+
+#: a wheel between two table nodes needs at most this many times the vertical approach it needs at
+#: the nearer node to carry 100 kN: a point that takes over a slot has up to half the weight at
+#: mid-interval (2^(2/3) = 1.59 alone) [measured 1.48–1.75 over the three tables below]
+SUPPORT_RATIO_TOL = 2.0
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _approach(pk, side, ys, load):
+    """Vertical approach [m] under which one wheel's looked-up points carry ``load`` [N] at each
+    lateral y (roll 0): Σ w·((dz − gap)·cos δ / d1)^1.5·cos δ = load, by bisection."""
+    n = 2 * MAX_CONTACTS
+    vals, zr = np.empty((n, N_TAB_FIELDS)), np.empty(2)
+    g, w, cd, d1 = (np.zeros((ys.size, n)) for _ in range(4))
+    d1 += 1.0
+    for i, y in enumerate(ys):
+        _table_lookup(pk.fields, pk.rigid, pk.y0, pk.dy, side, y, vals, zr)
+        ok = (vals[:, F_VALID] > 0.5) & (vals[:, F_WEIGHT] > 0.0)
+        g[i, ok], w[i, ok], cd[i, ok], d1[i, ok] = (vals[ok, F_GAP], vals[ok, F_WEIGHT], np.cos(vals[ok, F_DELTA]),
+                                                    vals[ok, F_D1])
+    lo, hi = np.full(ys.size, -1e-3), np.full(ys.size, 20e-3)
+    for _ in range(50):
+        dz = 0.5 * (lo + hi)
+        F = np.sum(w * (np.maximum((dz[:, None] - g) * cd, 0.0) / d1) ** 1.5 * cd, axis=1)
+        lo, hi = np.where(F < load, dz, lo), np.where(F < load, hi, dz)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("case", ["290 km", "S1002A094 1:20", "S1002 1:40"])
+def test_a_wheel_keeps_its_support_between_table_nodes(case):
+    """Under 100 kN a wheel sinks into its rail by at most 2× the approach at the nearer table
+    node, at every y = 0 … ±11 mm (2.5 µm apart), both wheels. The case that failed: the 290 km
+    laden wheelset 1 (tests/data, S1002 after 55 wear steps) on 60E1 1:40, where at y = 6.55 →
+    6.60 mm all three of the left wheel's slots change points (tread → flange). Fading the ending
+    points out over the first half of the interval and the new ones in over the second left no
+    weight at mid-interval: the wheel sank 8 mm into the rail at y = 6.575 mm in the R 420 m
+    curve and held Exudyn's adaptive step near zero (the issue 19 long runs stalled there)."""
+    from railwear.contact.profile_io import load_profile
+
+    if case == "290 km":
+        left, right = (load_profile(DATA / f"s1002_laden_290km_{w}.prw", "wheel") for w in ("1L", "1R"))
+        rail = rail_60e1("1/40")
+    else:
+        left, right = s1002_scaled(0.94 if "A094" in case else 1.0), None
+        rail = rail_60e1(case.split()[-1].replace(":", "/"))
+    table = dynamics_table(left, rail, wheel_right=right, y_max=12 * MM)
+    pk = pack_table(table)
+    for side, sign in ((0, 1.0), (1, -1.0)):
+        ys = sign * np.arange(0.0, 11.0, 0.0025) * MM
+        between = _approach(pk, side, ys, 100e3)
+        nearest = table.y[np.rint((ys - table.y[0]) / table.step).astype(int)]
+        at_node = _approach(pk, side, nearest, 100e3)
+        ratio = between / np.maximum(at_node, 1e-6)
+        i = int(np.argmax(ratio))
+        assert ratio[i] <= SUPPORT_RATIO_TOL, (f"side {side}, y = {ys[i] / MM:.4f} mm: approach "
+                                               f"{between[i] * 1e6:.0f} µm against {at_node[i] * 1e6:.0f} µm at the node")

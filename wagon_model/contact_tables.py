@@ -253,14 +253,30 @@ def _node_gap(fields, rigid, kk, side, q, y_node, y, h):
             - sgn * math.tan(fields[kk, side, q, F_DELTA]) * (y - y_node))
 
 
+#: the fraction of a table interval over which a point that takes over another's slot fades in
+#: (centred: it takes the weight from t = (1 − HANDOVER)/2 to (1 + HANDOVER)/2) [A: the new flange
+#: point's true gap closes late in its interval, S1002A094 / 60E1 1:20 at y = 6.60 → 6.65 mm:
+#: 97 µm at 6.60, 33 µm at 6.625, 2 µm at 6.6375 mm]
+HANDOVER = 0.5
+
+
+@kernel
+def _handover(t):
+    """Weight (0…1) of the point that takes over a slot at the fraction ``t`` of the interval:
+    the smoothstep 3x² − 2x³ of x = (t − (1 − HANDOVER)/2) / HANDOVER, clipped to [0, 1]; the
+    ending point keeps 1 minus it."""
+    x = min(1.0, max(0.0, (t - 0.5 * (1.0 - HANDOVER)) / HANDOVER))
+    return x * x * (3.0 - 2.0 * x)
+
+
 @kernel
 def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
     """Interpolated slot values of one wheel at lateral ``y``: linear between the nodes where
     the slot holds the same point (same ``F_ID``) at both; where it exists at one node only, that
     node's geometry with the weight ramped linearly to zero across the interval; where it holds two
-    different points, each with its own node's geometry, the ending one fading out over the first
-    half of the interval in entry ``q``, the starting one in over the second half in entry
-    ``q + n_slots`` (``vals`` has 2·n_slots rows; the second row is invalid unless so used).
+    different points, each with its own node's geometry, the ending one in entry ``q`` with weight
+    1 − S(t), the starting one in entry ``q + n_slots`` with S(t) (:func:`_handover`; ``vals`` has
+    2·n_slots rows; the second row is invalid unless so used).
     ``zr`` receives the wheel's touching height h(y) [m], interpolated, and the table's roll 0.
 
     The clearance of every entry is ``F_GAP + (z − zr[0]) + F_LEVER·φ`` at the wheelset
@@ -292,20 +308,22 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
             # two different points share the slot (one ends at node k, the next starts at k+1,
             # no free slot): never blend their geometry (a fictitious point between, e.g., a
             # tread point at 6° and a flange point at 69°); each keeps its own node's geometry,
-            # the first fades out over the first half of the interval (1 - 2t, entry q), the
-            # second in over the second half (2t - 1, entry q + MAX_CONTACTS). Why halves: such
-            # a slot is shared only at a tread-to-flange jump with more candidate points than
-            # slots (S1002A094 / 60E1 1:20, y = 6.60 → 6.65 mm), where the new flange point's
-            # true gap closes late in the interval (97 µm at 6.60, 33 µm at 6.625, 2 µm at
-            # 6.6375 mm); full-interval ramps gave the flanging wheel Y/Q 0.79 in the R 185 m
-            # curve against 0.50 of a 4× finer table, the halves 0.48
+            # and their weights are a partition of unity, the ending one 1 − S(t), the starting
+            # one S(t) (entry q + MAX_CONTACTS), S a smoothstep over the middle half of the
+            # interval (:func:`_handover`). The weights must sum to one: where all of a wheel's
+            # slots change points in one interval (the 290 km wheel 1L on 60E1 1:40 at
+            # y = 6.55 → 6.60 mm, three tread points give way to three flange points) fading
+            # the ending point out over the first half and the new one in over the second left
+            # the wheel with no weight at all at mid-interval; it sank 8 mm into its rail there
+            # and held Exudyn's adaptive step near zero (tests/test_table_slots.py)
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j]
                 vals[m2, j] = fields[k + 1, side, q, j]
             vals[q, F_GAP] = _node_gap(fields, rigid, k, side, q, y_k, y, h)
             vals[m2, F_GAP] = _node_gap(fields, rigid, k + 1, side, q, y_k + dy, y, h)
-            vals[q, F_WEIGHT] *= max(0.0, 1.0 - 2.0 * t)
-            vals[m2, F_WEIGHT] *= max(0.0, 2.0 * t - 1.0)
+            w_new = _handover(t)
+            vals[q, F_WEIGHT] *= 1.0 - w_new
+            vals[m2, F_WEIGHT] *= w_new
         elif v0 and v1:
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j] * (1 - t) + fields[k + 1, side, q, j] * t
