@@ -15,7 +15,12 @@ interrupted.
 files, complete or failed, or the checkpoints of runs still going), at their common mileage (or
 ``--at-km``): the profiles there (each run's wear interpolated linearly within its step, as the
 loop applies it), and the mileage at which the deepest wear of any wheel, and of each wheel,
-reaches 0.1, 0.2, ... mm.
+reaches 0.1, 0.2, ... mm. ``--control CONTROL.h5``: a second fixed-step run whose step differs
+slightly (e.g. 0.0099 mm): its departure from FIXED is how far two fixed-step runs part, and the
+adaptive step's departure is also printed as a multiple of it (``CONTROL_RATIO``). On the proxy
+stretch a 1 % smaller fixed step parted by 0.0245 mm at 380 km, beyond the issue's 0.02 mm
+(issue 19 note, 2026-12-24, third session): the wear of one pass changes by 30–50 % from step to
+step there, and two fixed-step runs follow different paths.
 
 ``summary RESULT.h5 ...``: per result, the numbers of the closing note: at each ``profiles_at_km``
 the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
@@ -26,6 +31,7 @@ EN 15313 limit (mileage, limit, wheel) and the wall time.
     .venv/bin/python benchmarks/bench_longterm.py accuracy railwear/examples/ruebeland_longterm.toml [--km 2000]
         [--depth-mm 0.1] [--stretch 0:2.5] [--out DIR]
     .venv/bin/python benchmarks/bench_longterm.py compare out/fixed.h5 out/adaptive.checkpoint.h5 [--at-km 400]
+        [--control out/fixed0099.checkpoint.h5]
     .venv/bin/python benchmarks/bench_longterm.py summary out/ruebeland_longterm/*.h5
 
 Cost of a run (measured with ``nice`` beside a 2-core sweep, the two legs of
@@ -47,6 +53,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the adaptive step passes against a control run when it departs from the fixed run by at most
+#: this multiple of the control's departure (profiles, and mileage to each depth) [A]
+CONTROL_RATIO = 2.0
 sys.path.insert(0, str(ROOT))
 
 
@@ -140,7 +149,11 @@ def _steps(path) -> dict:
         dr = field("dr", "profiles_dr")
         # a checkpoint has no new profiles: NaN there (a mileage within the first step compares NaN)
         dr0 = f["initial/dr"][:] if "initial/dr" in f else np.full_like(dr[0], np.nan)
-        return {"m": np.concatenate([[0.0], field("mileage_m", "mileage")]),
+        # EN 15313 flange measures (Sh, Sd, qR) after each step; the first step's stand in for the
+        # new profiles' (they change by < 1 µm in it)
+        fl = it["flange"][:] if "flange" in it else None
+        return {"flange": None if fl is None else np.concatenate([fl[:1], fl]),
+                "m": np.concatenate([[0.0], field("mileage_m", "mileage")]),
                 "dr": np.concatenate([dr0[None], dr]),
                 "cum": np.concatenate([np.zeros((1,) + depth.shape[1:]), np.cumsum(depth, axis=0)]),
                 "delta": field("delta_d_m", "delta_d"), "wall": field("wall_time_s", "wall_time")}
@@ -155,13 +168,15 @@ def _at(r: dict, M: float, key: str) -> np.ndarray:
 def compare(args) -> int:
     try:
         fx, ad = _steps(args.fixed), _steps(args.adaptive)
+        ctl = None if args.control is None else _steps(args.control)
     except (OSError, KeyError) as exc:
         print(f"bench_longterm compare: {exc}", file=sys.stderr)
         return 2
-    M = min(fx["m"][-1], ad["m"][-1]) if args.at_km is None else args.at_km * 1e3
-    if M > min(fx["m"][-1], ad["m"][-1]) * (1 + 1e-9):
-        print(f"bench_longterm compare: --at-km {args.at_km:g} is beyond a run ({fx['m'][-1] / 1e3:.1f} / "
-              f"{ad['m'][-1] / 1e3:.1f} km)", file=sys.stderr)
+    ends = [r["m"][-1] for r in (fx, ad, ctl) if r is not None]
+    M = min(ends) if args.at_km is None else args.at_km * 1e3
+    if M > min(ends) * (1 + 1e-9):
+        print(f"bench_longterm compare: --at-km {args.at_km:g} is beyond a run ("
+              f"{' / '.join(f'{e / 1e3:.1f}' for e in ends)} km)", file=sys.stderr)
         return 2
     nf, na = int(np.searchsorted(fx["m"], M)), int(np.searchsorted(ad["m"], M))
     print(f"at {M / 1e3:.1f} km: fixed {nf} steps (median {np.median(fx['wall'][:nf]):.0f} s), adaptive {na} "
@@ -170,6 +185,19 @@ def compare(args) -> int:
     ddr = np.abs(_at(fx, M, "dr") - _at(ad, M, "dr"))
     print(f"  profiles: largest difference {np.max(ddr) * 1e3:.4f} mm (accepted <= 0.02 mm): "
           f"{'PASS' if np.max(ddr) <= 0.02e-3 else 'FAIL'}; per wheel {np.round(ddr.max(axis=1) * 1e3, 4)}")
+    runs = [("adaptive", ad)] + ([] if ctl is None else [("control", ctl)])
+    if all(r["flange"] is not None for _, r in [("fixed", fx)] + runs):
+        parts = []
+        for name, r in runs:
+            d = np.abs(_at(fx, M, "flange") - _at(r, M, "flange")).max(axis=0) * 1e3
+            parts.append(f"{name} {d[0]:.3f} / {d[1]:.3f} / {d[2]:.3f}")
+        print(f"  EN 15313 measures, largest |Δ| Sh / Sd / qR [mm]: {'; '.join(parts)}")
+    if ctl is not None:
+        dc = np.max(np.abs(_at(fx, M, "dr") - _at(ctl, M, "dr")))
+        ratio = np.max(ddr) / dc if dc > 0 else math.inf
+        print(f"  control (fixed step, {np.median(ctl['delta'][:int(np.searchsorted(ctl['m'], M))]) * 1e3:.4f} mm): "
+              f"largest difference {dc * 1e3:.4f} mm; adaptive / control {ratio:.2f} "
+              f"(accepted <= {CONTROL_RATIO:g}: {'PASS' if ratio <= CONTROL_RATIO else 'FAIL'})")
     peak_f = _at(fx, M, "cum").max()
     for t_mm in np.arange(0.1, peak_f * 1e3 + 1e-9, 0.1):
         t = t_mm * 1e-3
@@ -184,6 +212,13 @@ def compare(args) -> int:
         print(f"  deepest wear {t_mm:.1f} mm: fixed {mf / 1e3:.1f} km, adaptive {ma / 1e3:.1f} km "
               f"({100 * (ma / mf - 1):+.2f} %); worst wheel {100 * worst:+.2f} % of {len(rel)} "
               f"(accepted within 2 %: {'PASS' if abs(worst) <= 0.02 and abs(ma / mf - 1) <= 0.02 else 'FAIL'})")
+        if ctl is not None:
+            mc = mileage_to_depth(ctl["m"], ctl["cum"].max(axis=(1, 2)), t)
+            if math.isfinite(mc) and mc <= M:
+                rc = mc / mf - 1
+                ok = abs(ma / mf - 1) <= max(0.02, CONTROL_RATIO * abs(rc))
+                print(f"    control {mc / 1e3:.1f} km ({100 * rc:+.2f} %): adaptive within 2 % or {CONTROL_RATIO:g}× "
+                      f"the control's departure: {'PASS' if ok else 'FAIL'}")
     return 0
 
 
@@ -234,6 +269,7 @@ def main(argv=None) -> int:
     c.add_argument("fixed", type=Path)
     c.add_argument("adaptive", type=Path)
     c.add_argument("--at-km", type=float, default=None)
+    c.add_argument("--control", type=Path, default=None, help="a second fixed-step run (slightly different step)")
     c.set_defaults(func=compare)
     s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
     s.add_argument("results", type=Path, nargs="+")
