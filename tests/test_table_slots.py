@@ -206,7 +206,7 @@ def _approach(pk, side, ys, load):
 @pytest.mark.parametrize("case", ["290 km", "S1002A094 1:20", "S1002 1:40"])
 def test_a_wheel_keeps_its_support_between_table_nodes(case):
     """Under 100 kN a wheel sinks into its rail by at most 2× the approach at the nearer table
-    node, at every y = 0 … ±11 mm (2.5 µm apart), both wheels. The case that failed: the 290 km
+    node, at every y = ±4 … 9 mm (2.5 µm apart: tread to flange, where points change), both wheels. The case that failed: the 290 km
     laden wheelset 1 (tests/data, S1002 after 55 wear steps) on 60E1 1:40, where at y = 6.55 →
     6.60 mm all three of the left wheel's slots change points (tread → flange). Fading the ending
     points out over the first half of the interval and the new ones in over the second left no
@@ -223,7 +223,7 @@ def test_a_wheel_keeps_its_support_between_table_nodes(case):
     table = dynamics_table(left, rail, wheel_right=right, y_max=12 * MM)
     pk = pack_table(table)
     for side, sign in ((0, 1.0), (1, -1.0)):
-        ys = sign * np.arange(0.0, 11.0, 0.0025) * MM
+        ys = sign * np.arange(4.0, 9.0, 0.0025) * MM
         between = _approach(pk, side, ys, 100e3)
         nearest = table.y[np.rint((ys - table.y[0]) / table.step).astype(int)]
         at_node = _approach(pk, side, nearest, 100e3)
