@@ -315,7 +315,9 @@ def _table_lookup(fields, rigid, y0, dy, side, y, vals, zr):
             # y = 6.55 → 6.60 mm, three tread points give way to three flange points) fading
             # the ending point out over the first half and the new one in over the second left
             # the wheel with no weight at all at mid-interval; it sank 8 mm into its rail there
-            # and held Exudyn's adaptive step near zero (tests/test_table_slots.py)
+            # and held Exudyn's adaptive step near zero (tests/test_table_slots.py). In the
+            # R 185 m 1:20 curves (S1002A094 laden) the leading wheels' largest 2 m-mean Y/Q
+            # is 0.548 / 0.554, against 0.588 / 0.551 of a 4× finer table
             for j in range(fields.shape[3]):
                 vals[q, j] = fields[k, side, q, j]
                 vals[m2, j] = fields[k + 1, side, q, j]
