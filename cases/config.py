@@ -679,9 +679,9 @@ class WearSection(BaseModel):
                     "step_max_mm while the wear-rate distribution's change per step shrinks, back "
                     "towards step_mm when it exceeds step_change_tolerance; wear.step_control has "
                     "the rule). Caution: on km 0-1.5 of the Rübeland line the adaptive step (ceiling "
-                    "0.02 mm) wore the leading flange 11 % faster than the fixed one by 445 km (qR), "
-                    "where a 1 % smaller fixed step moved it 1.7 % (README, long-term wear): use "
-                    "'fixed' for flange-limit mileages. → case.wear.step_control")
+                    "0.02 mm) ran 4-10 % ahead of the fixed one on the leading flange's qR fall at "
+                    "445-507 km, where a 1 % smaller fixed step ran 2-3 % behind (README, long-term "
+                    "wear): prefer 'fixed' for flange-limit mileages. → case.wear.step_control")
     step_max_mm: float | None = Field(
         None, gt=0.0, le=0.5,
         description="Largest adaptive depth step [mm], in (0, 0.5], >= step_mm. Only with "
