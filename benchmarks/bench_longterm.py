@@ -22,6 +22,14 @@ stretch a 1 % smaller fixed step parted by 0.0245 mm at 380 km, beyond the issue
 (issue 19 note, 2026-12-24, third session): the wear of one pass changes by 30–50 % from step to
 step there, and two fixed-step runs follow different paths.
 
+``noise RUN.h5 ... [--band-km 100]``: how much one step's wear distribution differs from the
+previous step's, per mileage band: the median of the adaptive rule's change c_k (all wheels,
+:func:`wear.step_control.wear_rate_change`) and of the same change of each wheel alone, and the
+median of the largest wheel's; and the mileage of a step (median, coefficient of variation). A fixed-step run whose leading wheels change by more than the
+rule's tolerance from step to step follows one of many paths: two such runs part by more than the
+step's own error (proxy stretch, 0.01 mm steps: c of wheel 1L 0.03 below 80 km, 0.2 at
+80-270 km, 0.6-0.85 beyond, issue 19 note, 2026-12-24, fourth session).
+
 ``summary RESULT.h5 ...``: per result, the numbers of the closing note: at each ``profiles_at_km``
 the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
 uniformity of the tread wear (the coefficient of variation of the mean wear depth over the tread,
@@ -32,6 +40,7 @@ EN 15313 limit (mileage, limit, wheel) and the wall time.
         [--depth-mm 0.1] [--stretch 0:2.5] [--out DIR]
     .venv/bin/python benchmarks/bench_longterm.py compare out/fixed.h5 out/adaptive.checkpoint.h5 [--at-km 400]
         [--control out/fixed0099.checkpoint.h5]
+    .venv/bin/python benchmarks/bench_longterm.py noise out/fixed.checkpoint.h5 [--band-km 100]
     .venv/bin/python benchmarks/bench_longterm.py summary out/ruebeland_longterm/*.h5
 
 Cost of a run (measured with ``nice`` beside a 2-core sweep, the two legs of
@@ -222,6 +231,56 @@ def compare(args) -> int:
     return 0
 
 
+def step_changes(r: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Of a run read by :func:`_steps`: the mileage at the end of steps 2 … k (k−1,) [m], the
+    change c of the wear-rate distribution over all wheels (k−1,) and of each wheel alone
+    (k−1, 8) [-], each between a step and the one before (the wear rate is the step's smoothed
+    applied depth per metre of its mileage, as the adaptive rule takes it)."""
+    from railwear.wear.step_control import wear_rate_change
+
+    depth = np.diff(r["cum"], axis=0)                     # (k, 8, n) [m]
+    rate = depth / np.diff(r["m"])[:, None, None]         # [m/m]
+    c_all = np.array([wear_rate_change(rate[k], rate[k - 1]) for k in range(1, rate.shape[0])])
+    c_wheel = np.array([[wear_rate_change(rate[k, w], rate[k - 1, w]) for w in range(rate.shape[1])]
+                        for k in range(1, rate.shape[0])])
+    return r["m"][2:], c_all, c_wheel
+
+
+def noise(args) -> int:
+    if not args.band_km > 0:
+        print(f"bench_longterm noise: --band-km must be > 0, got {args.band_km:g}", file=sys.stderr)
+        return 2
+    from railwear.wear.samples import WHEEL_NAMES
+
+    for path in args.runs:
+        try:
+            r = _steps(path)
+        except (OSError, KeyError) as exc:
+            print(f"bench_longterm noise: {exc}", file=sys.stderr)
+            return 2
+        m, c_all, c_wheel = step_changes(r)
+        print(f"{path}: {m.size + 1} steps to {r['m'][-1] / 1e3:.1f} km; per band: the median depth step, the "
+              f"median mileage of a step and its coefficient of variation, and the medians of the change of "
+              f"one step's wear distribution against the step before [-], over all wheels, of the largest "
+              f"wheel, of each wheel")
+        print(f"  {'band [km]':>13} {'steps':>5} {'Δd [mm]':>8} {'km/step':>7} {'CV':>5} {'all':>5} {'max':>5} "
+              + " ".join(f"{w:>5}" for w in WHEEL_NAMES))
+        band = args.band_km * 1e3
+        for lo in np.arange(0.0, m[-1], band):
+            s = (m > lo) & (m <= lo + band)
+            if not s.any():
+                continue
+            with np.errstate(all="ignore"):
+                cw = np.nanmedian(c_wheel[s], axis=0)
+                cmax = np.nanmedian(np.nanmax(c_wheel[s], axis=1))
+            dd = np.median(r["delta"][1:][s]) * 1e3
+            km = np.diff(r["m"])[1:][s] / 1e3
+            print(f"  {lo / 1e3:6.0f}-{(lo + band) / 1e3:<6.0f} {int(s.sum()):5d} {dd:8.4f} {np.median(km):7.2f} "
+                  f"{np.std(km) / np.mean(km):5.2f} {np.nanmedian(c_all[s]):5.2f} "
+                  f"{cmax:5.2f} " + " ".join(f"{v:5.2f}" for v in cw))
+    return 0
+
+
 def _tread_cv(depth_mean, y) -> float:
     sel = (y >= -0.020) & (y <= 0.040)
     d = depth_mean[sel]
@@ -271,6 +330,10 @@ def main(argv=None) -> int:
     c.add_argument("--at-km", type=float, default=None)
     c.add_argument("--control", type=Path, default=None, help="a second fixed-step run (slightly different step)")
     c.set_defaults(func=compare)
+    n = sub.add_parser("noise", help="change of each step's wear distribution per mileage band")
+    n.add_argument("runs", type=Path, nargs="+")
+    n.add_argument("--band-km", type=float, default=100.0)
+    n.set_defaults(func=noise)
     s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
     s.add_argument("results", type=Path, nargs="+")
     s.set_defaults(func=summary)
