@@ -34,7 +34,8 @@ step's own error (proxy stretch, 0.01 mm steps: c of wheel 1L 0.03 below 80 km, 
 the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
 uniformity of the tread wear (the coefficient of variation of the mean wear depth over the tread,
 y = -20 … +40 mm, where it is above 10 % of its peak), Sh, Sd, qR (mean and extreme); the first
-EN 15313 limit (mileage, limit, wheel) and the wall time.
+EN 15313 limit (mileage, limit, wheel), or the projected one of a run that reached none
+(:meth:`railwear.result.Result.projected_limits`), and the wall time.
 
     .venv/bin/python benchmarks/bench_longterm.py accuracy railwear/examples/ruebeland_longterm.toml [--km 2000]
         [--depth-mm 0.1] [--stretch 0:2.5] [--out DIR]
@@ -310,7 +311,11 @@ def summary(args) -> int:
             print(f"  first EN 15313 limit [A]: {r.limits.first_limit} on {r.limits.first_wheel} at "
                   f"{r.limits.first_mileage_m / 1e3:.1f} km")
         elif r.limits is not None:
-            print("  no EN 15313 limit reached")
+            p, first = r.projected_limits()
+            proj = ("no trend towards a limit" if first is None else
+                    f"projected (trend of {p.window[0] / 1e3:.0f}-{p.window[1] / 1e3:.0f} km): {first.limit} on "
+                    f"{r.wheels[first.wheel]} at {first.mileage / 1e3:.0f} km")
+            print(f"  no EN 15313 limit reached; {proj}")
     return 0
 
 

@@ -10,7 +10,8 @@ from railwear.contact.profiles import s1002
 from railwear.wear.accumulate import WearSettings
 from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits, flange_measures
-from railwear.wear.limits import LIMIT_NAMES, first_limit, limit_crossings, limit_margins, limits_reached
+from railwear.wear.limits import (LIMIT_NAMES, first_limit, limit_crossings, limit_margins, limits_reached,
+                                  project_limits)
 from railwear.wear.loop import Leg, LoopSettings, wear_loop
 from railwear.wear.measures import normal_wear_depth, reference_depths, reference_points
 from railwear.wear.samples import synthetic_samples
@@ -109,6 +110,66 @@ def test_margins_and_reached_follow_the_limit_senses():
     assert not limits_reached(new, lim).any()
     with pytest.raises(WearError, match="stop_on"):
         limits_reached(new, lim, stop_on=("Sd",))
+
+
+J_QR = LIMIT_NAMES.index("qR_min")
+
+
+def test_projection_of_a_linear_trend_is_its_crossing():
+    # qR falls 1.1 mm per 1000 km from 10.8 mm: it reaches 6.5 mm at (10.8 - 6.5) / 1.1e-3 km
+    M = np.linspace(0.0, 1.0e6, 21)
+    p = project_limits(M, _history([32.5] * 21, qr_mm=10.8 - 1.1e-6 * M), FlangeLimits())
+    exact = (10.8 - 6.5) / 1.1e-6
+    assert p.mileage[0, J_QR] == pytest.approx(exact, rel=1e-9)
+    assert p.low[0, J_QR] == pytest.approx(exact, rel=1e-9) and p.high[0, J_QR] == pytest.approx(exact, rel=1e-9)
+    assert p.window == pytest.approx((0.5e6, 1.0e6)) and not p.reached.any()
+    # Sh and Sd do not move: no projection, and qR is the first limit projected
+    assert np.isnan(p.mileage[0, [0, 1, 2]]).all()
+    first = first_limit(p.mileage)
+    assert first.limit == "qR_min" and first.mileage == pytest.approx(exact, rel=1e-9)
+
+
+def test_projection_leaves_out_the_run_in():
+    # a new profile runs in (qR falls 0.3 mm in the first 200 km), then wears at a steady rate
+    M = np.linspace(0.0, 1.0e6, 41)
+    qr = 10.8 - 0.3 * (1 - np.exp(-M / 5e4)) - 0.8e-6 * M
+    steady = (10.8 - 0.3 - 6.5) / 0.8e-6
+    p = project_limits(M, _history([32.5] * 41, qr_mm=qr), FlangeLimits(), window_fraction=0.5)
+    assert p.mileage[0, J_QR] == pytest.approx(steady, rel=1e-3)
+    # the whole run as the window: the run-in's fast fall makes the projection early
+    whole = project_limits(M, _history([32.5] * 41, qr_mm=qr), FlangeLimits(), window_fraction=1.0)
+    assert whole.mileage[0, J_QR] < 0.95 * steady            # 9 % early
+
+
+def test_projection_range_holds_the_trend_of_a_noisy_measure():
+    rng = np.random.default_rng(3)
+    M = np.linspace(0.0, 2.0e6, 101)
+    qr = 10.8 - 1.1e-6 * M + rng.normal(0.0, 0.01, M.size)      # ±0.01 mm scatter per step
+    p = project_limits(M, _history([32.5] * 101, qr_mm=qr), FlangeLimits())
+    exact = (10.8 - 6.5) / 1.1e-6
+    assert p.low[0, J_QR] <= exact <= p.high[0, J_QR]
+    assert p.mileage[0, J_QR] == pytest.approx(exact, rel=0.03)
+
+
+def test_projection_of_a_measure_moving_away_or_reached():
+    M = np.linspace(0.0, 1.0e5, 11)
+    away = project_limits(M, _history([32.5] * 11, qr_mm=10.8 + 1e-6 * M), FlangeLimits())
+    assert np.isnan(away.mileage).all() and first_limit(away.mileage) is None
+    lim = FlangeLimits(sd_min=0.0324)
+    sd = [32.5, 32.45, 32.35, 32.2]
+    reached = project_limits(M[:4], _history(sd), lim)
+    j = LIMIT_NAMES.index("Sd_min")
+    assert reached.reached[0, j] and reached.mileage[0, j] == pytest.approx(limit_crossings(M[:4], _history(sd), lim)[0, j])
+    few = project_limits(M[:3], _history([32.5, 32.48, 32.46]), lim)         # 2 steps in the window
+    assert np.isnan(few.mileage[0, j])
+
+
+@pytest.mark.parametrize("kw, field", [({"window_fraction": 0.0}, "window_fraction"),
+                                       ({"window_fraction": 1.5}, "window_fraction"),
+                                       ({"min_steps": 2}, "min_steps")])
+def test_bad_projection_settings(kw, field):
+    with pytest.raises(WearError, match=field):
+        project_limits(np.linspace(0, 1e5, 11), _history([32.5] * 11), FlangeLimits(), **kw)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -167,7 +167,25 @@ def test_compare_tabulates_the_reprofiling_mileage(tmp_path, reference, capsys):
     assert rows[0]["profile"] == "S1002" and rows[0]["first_limit"] == "Sd_min"
     assert rows[1]["case"] == rows[0]["case"] and rows[2]["status"] == "failed"
     assert rows[0]["limit_km"]["Sd_min"] == pytest.approx(rows[0]["reprofile_km"])
+    assert rows[0]["projected"] is None                   # it reached its limit: nothing projected
     assert main(["compare", str(tmp_path / "none.h5")]) == 2
+    # the read API's projection keeps a limit reached within the run at its crossing
+    p, first = r.projected_limits()
+    assert first.limit == r.limits.first_limit and r.wheels[first.wheel] == r.limits.first_wheel
+    assert first.mileage == pytest.approx(r.limits.first_mileage_m, rel=1e-9) and p.reached.any()
+
+
+def test_compare_marks_the_projection_of_a_run_short_of_the_limits():
+    from railwear.cases.compare import format_table
+
+    row = {"case": "lt", "profile": "S1002", "k_outer_kN_per_m": 498.0, "status": "complete", "reason": "",
+           "stop_reason": "mileage", "mileage_km": 2000.0, "reprofile_km": None, "first_limit": None,
+           "first_wheel": None, "limit_km": {n: None for n in ("Sh_max", "Sd_min", "Sd_max", "qR_min")},
+           "projected": {"km": 3677.0, "low_km": 3526.0, "high_km": None, "limit": "qR_min", "wheel": "3L",
+                         "window_km": [1000.0, 2000.0]}, "wall_time_s": 10.0}
+    lines = format_table([row])
+    assert "> 2000.0" in lines[1] and "≈ 3677 (3526–∞) qR_min 3L" in lines[1]
+    assert "extrapolation, not a run to the limit" in lines[-1]
 
 
 def test_cli_resume_options():

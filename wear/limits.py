@@ -19,18 +19,28 @@ measure was inside the limit and the first at which it was not): with the margin
 ``m(M) = limit − value`` (``value − limit`` for the minimum limits), ``M* = M_j + m_j /
 (m_j − m_k) · (M_k − M_j)``. A measure that is not measurable (NaN) at a step is skipped. A limit
 already reached by the new profile is reached at the first mileage given (0).
+
+**Projection** (:func:`project_limits`), for a run that ended before a limit: a straight line
+fitted by least squares to each margin over the last ``window_fraction`` of the run's mileage
+(the run-in of the new profile left out), ``m(M) ≈ α + β·M``, gives the projected mileage
+``M* = −α/β`` where β < 0 (the measure approaches its limit), not earlier than the run's last
+mileage. The fits on each half of the window, with the whole one, give a range. It is an extrapolation of the
+run's trend, not a run to the limit: the wear rate may change further on (the paper's Fig. 14
+reading, made explicit).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits
 
-__all__ = ["LIMIT_NAMES", "LimitReached", "limit_margins", "limit_crossings", "first_limit", "limits_reached"]
+__all__ = ["LIMIT_NAMES", "LimitReached", "LimitProjection", "limit_margins", "limit_crossings", "first_limit",
+           "limits_reached", "project_limits"]
 
 #: the limit checks, in this order everywhere (result files, tables)
 LIMIT_NAMES = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
@@ -135,3 +145,67 @@ def first_limit(crossings, stop_on=LIMIT_NAMES) -> LimitReached | None:
             if name in names and math.isfinite(c[w, j]) and (best is None or c[w, j] < best.mileage):
                 best = LimitReached(float(c[w, j]), w, name)
     return best
+
+
+#: a margin whose fitted fall over the projection window is below this does not approach [m]
+FLAT = 1e-9
+
+
+class LimitProjection(NamedTuple):
+    """Projected mileages [m] at which each wheel reaches each limit (:func:`project_limits`)."""
+
+    mileage: np.ndarray     #: (n_wheels, 4) the whole window's fit (NaN: the trend does not approach)
+    low: np.ndarray         #: (n_wheels, 4) the earliest of the whole and the two half-window fits
+    high: np.ndarray        #: (n_wheels, 4) the latest (inf: one of them does not approach)
+    window: tuple           #: (first, last) mileage of the fitted steps [m]
+    reached: np.ndarray     #: (n_wheels, 4) bool: reached within the run (the crossing, not a fit)
+
+
+def _fit_crossing(M: np.ndarray, m: np.ndarray, m_end: float) -> float:
+    """Mileage where the least-squares line through (M, m) reaches 0, not before ``m_end``;
+    inf when it does not approach 0 (the fitted fall over the points is below ``FLAT`` [m]); NaN
+    with fewer than 2 points."""
+    if M.size < 2 or np.ptp(M) <= 0:
+        return math.nan
+    beta, alpha = np.polyfit(M, m, 1)
+    if not -beta * np.ptp(M) > FLAT:
+        return math.inf
+    return max(-alpha / beta, m_end)
+
+
+def project_limits(mileage, flange, limits: FlangeLimits | None = None, window_fraction: float = 0.5,
+                   min_steps: int = 4) -> LimitProjection:
+    """Project when each wheel reaches each limit from the trend of its margin (module doc).
+
+    ``mileage`` (k+1,) [m] and ``flange`` (k+1, n_wheels, 3) [m] as for :func:`limit_crossings`;
+    the fit takes the steps with M >= (1 − ``window_fraction``)·M_k, at least ``min_steps`` of
+    them with a finite margin (else NaN). A limit reached within the run gets its crossing."""
+    if isinstance(window_fraction, bool) or not (isinstance(window_fraction, (int, float))
+                                                 and 0.0 < window_fraction <= 1.0):
+        raise WearError("window_fraction", f"must be in (0, 1], got {window_fraction!r}")
+    if isinstance(min_steps, bool) or not isinstance(min_steps, int) or min_steps < 4:
+        raise WearError("min_steps", f"must be an integer >= 4, got {min_steps!r}")
+    crossings = limit_crossings(mileage, flange, limits)
+    M = np.asarray(mileage, dtype=float)
+    marg = limit_margins(flange, limits)
+    m_end = float(M[-1])
+    sel = M >= (1.0 - window_fraction) * m_end - 1e-9 * max(m_end, 1.0)
+    n_w, n_l = crossings.shape
+    proj, low, high = (np.full((n_w, n_l), np.nan) for _ in range(3))
+    reached = np.isfinite(crossings)
+    for w in range(n_w):
+        for j in range(n_l):
+            if reached[w, j]:
+                proj[w, j] = low[w, j] = high[w, j] = crossings[w, j]
+                continue
+            ok = sel & np.isfinite(marg[:, w, j])
+            Mw, mw = M[ok], marg[ok, w, j]
+            if Mw.size < min_steps:
+                continue
+            proj[w, j] = _fit_crossing(Mw, mw, m_end)
+            half = Mw.size // 2
+            fits = (proj[w, j], _fit_crossing(Mw[:half], mw[:half], m_end),
+                    _fit_crossing(Mw[half:], mw[half:], m_end))
+            low[w, j], high[w, j] = min(fits), max(fits)
+    proj[np.isinf(proj)] = np.nan
+    return LimitProjection(proj, low, high, (float(M[sel][0]) if sel.any() else math.nan, m_end), reached)
