@@ -490,6 +490,7 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
             con = np.concatenate([f["initial/conicity"][()][None], it["conicity"][()]])
             v = f["limits/value_m"][()]
             limits = FlangeLimits(sh_max=float(v[0]), sd_min=float(v[1]), sd_max=float(v[2]), qr_min=float(v[3]))
+            stop_on = tuple(rh5.strings(f["limits/stop_on"]))
             at_m = f["output_profiles/mileage_m"][()]
             at_it = f["output_profiles/iteration"][()]
             dr_k, depth_k = it["dr"], it["depth"]
@@ -506,7 +507,8 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
         mileage_k, flange, depth_at, con, limits, worn_at, depth_at_m = longterm
         p = out_dir / f"{stem}_measures.png"
         plot_measures(mileage_k, flange, depth_at, con, limits, p,
-                      title=f"{name}: EN 15313 measures over {mileage:.1f} km (limits [A])")
+                      title=f"{name}: EN 15313 measures over {mileage:.1f} km (limits [A])", project=True,
+                      stop_on=stop_on)
         files.append(str(p))
         if worn_at:
             p = out_dir / f"{stem}_profiles_at.png"

@@ -164,6 +164,23 @@ def test_projection_of_a_measure_moving_away_or_reached():
     assert np.isnan(few.mileage[0, j])
 
 
+def test_measures_figure_says_the_projection_only_for_a_run_short_of_the_limits():
+    from railwear.wear.report import plot_measures
+
+    M = np.linspace(0.0, 1.0e6, 21)
+
+    def texts(fig):
+        return [t.get_text() for a in fig.axes for t in a.texts]
+
+    fig = plot_measures(M, _history([32.5] * 21, qr_mm=10.8 - 1.1e-6 * M), limits=FlangeLimits(), project=True)
+    (text,) = texts(fig)
+    assert "qR_min on wheel0 at ≈ 3909 km (3909–3909 km)" in text     # (10.8 - 6.5) mm / 1.1 mm per 1000 km and "extrapolated, not run" in text
+    assert fig.axes[2].texts and not fig.axes[0].texts       # in the qR panel
+    reached = plot_measures(M, _history([32.5] * 21, qr_mm=10.8 - 5e-6 * M), limits=FlangeLimits(), project=True)
+    assert texts(reached) == []                               # qR reached 6.5 mm at 860 km: no projection
+    assert texts(plot_measures(M, _history([32.5] * 21, qr_mm=10.8 - 1.1e-6 * M), limits=FlangeLimits())) == []
+
+
 @pytest.mark.parametrize("kw, field", [({"window_fraction": 0.0}, "window_fraction"),
                                        ({"window_fraction": 1.5}, "window_fraction"),
                                        ({"min_steps": 2}, "min_steps")])

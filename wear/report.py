@@ -158,13 +158,17 @@ def plot_profiles(original: WheelProfile, worn, path=None, labels=None, title: s
 
 
 def plot_measures(mileage, flange, depth_at=None, conicity=None, limits=None, path=None,
-                  wheel_names=WHEEL_NAMES, title: str = "", *, ax=None):
+                  wheel_names=WHEEL_NAMES, title: str = "", *, ax=None, project: bool = False,
+                  stop_on=None):
     """Long-term wear over mileage (issue 19): EN 15313 Sh, Sd, qR per wheel (with the limits of
     ``limits``, a :class:`wear.flange.FlangeLimits`, as dashed lines), the wear depth at the
     rolling circle and at the flange point per wheel (:mod:`wear.measures`), and the equivalent
     conicity (EN 15302, ŷ = 3 mm) per wheelset. ``mileage`` (k+1,) [m]; ``flange`` (k+1, 8, 3)
     [m]; ``depth_at`` (k+1, 8, 2) [m]; ``conicity`` (k+1, 4) [-] (None: panel left empty).
-    ``ax``: six Axes (default a new 3 x 2 Figure). Saves to ``path`` if given. Returns the Figure."""
+    ``ax``: six Axes (default a new 3 x 2 Figure). ``project``: when no limit of ``stop_on``
+    (default all) is reached, the panel of the first limit projected from the trend
+    (:func:`wear.limits.project_limits`, last half of the mileage) says which wheel and when.
+    Saves to ``path`` if given. Returns the Figure."""
     M = np.asarray(mileage, dtype=float) / 1e3
     f = np.asarray(flange, dtype=float)
     if f.ndim != 3 or f.shape[0] != M.size or f.shape[2] != 3:
@@ -203,6 +207,8 @@ def plot_measures(mileage, flange, depth_at=None, conicity=None, limits=None, pa
             axes[5].plot(M, c[:, i], marker=".", label=f"wheelset {i + 1}")
         axes[5].set_ylabel("equivalent conicity at 3 mm [-]")
         axes[5].legend(fontsize=8)
+    if project and limits is not None:
+        _annotate_projection(axes[:3], M * 1e3, f, limits, names, stop_on)
     for a in axes:
         a.grid(True, alpha=0.3)
     for a in axes[4:]:
@@ -214,6 +220,27 @@ def plot_measures(mileage, flange, depth_at=None, conicity=None, limits=None, pa
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+def _annotate_projection(axes, mileage, flange, limits, names, stop_on) -> None:
+    """The first limit projected from the trend, written into its measure's panel (a run that
+    reached none of ``stop_on``)."""
+    from railwear.wear.limits import LIMIT_NAMES, first_limit, project_limits
+
+    stop_on = LIMIT_NAMES if stop_on is None else tuple(stop_on)
+    p = project_limits(mileage, flange, limits)
+    if (p.reached & np.isin(LIMIT_NAMES, stop_on)).any():
+        return
+    first = first_limit(p.mileage, stop_on=stop_on)
+    if first is None:
+        return
+    j = LIMIT_NAMES.index(first.limit)
+    hi = p.high[first.wheel, j]
+    text = (f"projected: {first.limit} on {names[first.wheel]} at ≈ {first.mileage / 1e3:.0f} km "
+            f"({p.low[first.wheel, j] / 1e3:.0f}–{'∞' if not np.isfinite(hi) else f'{hi / 1e3:.0f}'} km)\n"
+            f"trend of {p.window[0] / 1e3:.0f}–{p.window[1] / 1e3:.0f} km extrapolated, not run")
+    axes[(0, 1, 1, 2)[j]].text(0.02, 0.04, text, transform=axes[(0, 1, 1, 2)[j]].transAxes, fontsize=8,
+                               va="bottom", bbox=dict(boxstyle="round", fc="w", alpha=0.8))
 
 
 def plot_profiles_at(y, initial_dr, worn_dr: dict, depth: dict | None = None, path=None, title: str = "", *, ax=None):
