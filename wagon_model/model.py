@@ -31,6 +31,7 @@ Geometry values that the paper does not give are named assumptions of :class:`Wa
 from __future__ import annotations
 
 import math
+import struct
 import time as _time
 from dataclasses import dataclass, field as dataclass_field
 
@@ -507,19 +508,28 @@ class WagonModel:
         self.susp_buffers = SuspensionBuffers(self.s_drive, self.slider, self.susp_f, self.susp_out)
         bundles = (self.susp_data, self.susp_buffers, el.data, el.buffers)
         entry = []
+        # Exudyn hands q and q_t over as Python lists of floats: struct packs them into two fixed
+        # buffers in half the time np.asarray takes to build arrays (it discovers the dtype of
+        # every element), and the forces go back as a list, which pybind11 reads faster than
+        # the elements of a numpy array (one numpy scalar each). Same numbers, bit for bit.
+        # Measured 2026-12-24: 2.9 against 6.2 µs per 62-float vector; the 700 m bench_wagon
+        # track, 20 s simulated, 6 alternating pairs: 0.86x the wall time (rigid track) and
+        # 0.99x (discrete; these runs scattered by ±25 %)
+        pack = struct.Struct(f"{n6}d").pack_into
+        q_in, qt_in = np.empty(n6), np.empty(n6)
 
         def susp_uf(mbs_, t, item, q, q_t):
             # ONE Python call per right-hand side, ONE compiled call inside it: suspension, drive
             # and all eight wheel-rail contacts (and the sleepers on a discrete track); from the
             # second call on through the typed entry point (the argument types never change)
-            q = np.ascontiguousarray(q, dtype=np.float64)
-            q_t = np.ascontiguousarray(q_t, dtype=np.float64)
+            pack(q_in, 0, *q)
+            pack(qt_in, 0, *q_t)
             if entry:
-                entry[0](q, q_t, *bundles)
+                entry[0](q_in, qt_in, *bundles)
             else:
-                entry.append(typed_entry(element_forces, q, q_t, *bundles))
+                entry.append(typed_entry(element_forces, q_in, qt_in, *bundles))
             el.calls += 1
-            return self.susp_f
+            return self.susp_f.tolist()
 
         self.susp_J = np.zeros((n6, n6))
 
