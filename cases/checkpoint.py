@@ -101,9 +101,10 @@ def write_checkpoint(path, *, case_name: str, case_toml: str, stretch, workers: 
                 if fl.type == "str" or (vals and isinstance(vals[0], str)):
                     gi.create_dataset(fl.name, data=np.asarray([str(v) for v in vals], dtype=object), dtype=rh5.STR)
                 else:
-                    arr = np.stack([np.asarray(v, dtype=float) for v in vals])
-                    kw = {"compression": "gzip", "shuffle": True} if arr.ndim >= 3 else {}
-                    gi.create_dataset(fl.name, data=arr, **kw)
+                    # uncompressed: the file is rewritten after every step and removed when the
+                    # run is complete; gzip of the (k, 8, 1201) histories took 1.3 s at step 189
+                    # of a 2 000 km run (0.16 s raw, 29 MB) and grows with k, 5-10 % of a step
+                    gi.create_dataset(fl.name, data=np.stack([np.asarray(v, dtype=float) for v in vals]))
     return path
 
 

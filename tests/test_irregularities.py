@@ -100,6 +100,22 @@ def test_rail_combination(low_track):
     np.testing.assert_allclose(0.5 * (r.y_left + r.y_right), low_track.lateral(s), atol=1e-15)
 
 
+def test_rails_are_kept_for_the_same_positions_and_recomputed_for_others():
+    track = TrackIrregularities("low", seed=4)
+    s = np.linspace(0.0, 200.0, 801)
+    first = track.rails(s)
+    assert track.rails(s.copy()) is first                      # the same positions: kept
+    with pytest.raises(ValueError):
+        first.z_left[0] = 1.0                                   # read-only, so no caller can spoil it
+    other = track.rails(s + 0.1)
+    assert other is not first and not np.array_equal(other.z_left, first.z_left)
+    fresh = TrackIrregularities("low", seed=4).rails(s)
+    for name in ("z_left", "z_right", "y_left", "y_right"):
+        assert np.array_equal(getattr(first, name), getattr(fresh, name))
+    track.rails(s + 0.2)                                        # a third array: the oldest goes
+    assert track.rails(s) is not first
+
+
 def test_slope_and_numba_kernel(low_track):
     comp = low_track.vertical
     s = np.array([12.3, 456.7, 8901.2])            # non-uniform → direct evaluation

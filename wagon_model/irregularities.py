@@ -275,6 +275,10 @@ class RailIrregularities:
     y_right: np.ndarray
 
 
+#: how many position arrays' rail irregularities a TrackIrregularities keeps (two legs of a cycle)
+RAILS_CACHE = 2
+
+
 class TrackIrregularities:
     """The four ERRI B176 components of one track, reproducible from ``seed``.
 
@@ -288,6 +292,7 @@ class TrackIrregularities:
         self.wavelength_min, self.wavelength_max = _band(wavelength_min, wavelength_max)
         self.components = {c: synthesize(c, level, seed, wavelength_min, wavelength_max, n_lines)
                            for c in COMPONENTS}
+        self._rails_cache: list = []      # [(s, RailIrregularities)], the last RAILS_CACHE
 
     @property
     def vertical(self) -> IrregularityComponent:
@@ -311,11 +316,27 @@ class TrackIrregularities:
         return 2.0 * HALF_BASE * np.asarray(self.cross_level(s))
 
     def rails(self, s) -> RailIrregularities:
-        """Left/right rail vertical and lateral irregularities at ``s`` [m]."""
-        zv, th = np.asarray(self.vertical(s)), np.asarray(self.cross_level(s))
-        ya, g = np.asarray(self.lateral(s)), np.asarray(self.gauge(s))
-        return RailIrregularities(z_left=zv - HALF_BASE * th, z_right=zv + HALF_BASE * th,
-                                  y_left=ya + 0.5 * g, y_right=ya - 0.5 * g)
+        """Left/right rail vertical and lateral irregularities at ``s`` [m] (read-only arrays).
+
+        The sums of 1 500 harmonics per component are kept for the last :data:`RAILS_CACHE`
+        position arrays: a wear run builds its wagon on the same track sample every pass
+        (2.5 % of a pass on the 1.5 km proxy of issue 19, py-spy)."""
+        s_arr = np.asarray(s, dtype=float)
+        for s_c, r in self._rails_cache:
+            if s_c.shape == s_arr.shape and np.array_equal(s_c, s_arr):
+                return r
+        zv, th = np.asarray(self.vertical(s_arr)), np.asarray(self.cross_level(s_arr))
+        ya, g = np.asarray(self.lateral(s_arr)), np.asarray(self.gauge(s_arr))
+        r = RailIrregularities(z_left=zv - HALF_BASE * th, z_right=zv + HALF_BASE * th,
+                               y_left=ya + 0.5 * g, y_right=ya - 0.5 * g)
+        for a in (r.z_left, r.z_right, r.y_left, r.y_right):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+        if s_arr.ndim == 1:
+            s_c = s_arr.copy()
+            s_c.flags.writeable = False
+            self._rails_cache = [(s_c, r)] + self._rails_cache[:RAILS_CACHE - 1]
+        return r
 
 
 def sigma_check(irregularities: TrackIrregularities, s, tolerance: float = 0.10) -> dict:
