@@ -17,7 +17,8 @@ files, complete or failed, or the checkpoints of runs still going), at their com
 loop applies it), and the mileage at which the deepest wear of any wheel, and of each wheel,
 reaches 0.1, 0.2, ... mm. ``--control CONTROL.h5``: a second fixed-step run whose step differs
 slightly (e.g. 0.0099 mm): its departure from FIXED is how far two fixed-step runs part, and the
-adaptive step's departure is also printed as a multiple of it (``CONTROL_RATIO``). On the proxy
+adaptive step's departure is also printed as a multiple of it (``CONTROL_RATIO``). ``--plot FILE``:
+the departures over mileage, and qR of the wheel whose qR falls most in each run. On the proxy
 stretch a 1 % smaller fixed step parted by 0.0245 mm at 380 km, beyond the issue's 0.02 mm
 (issue 19 note, 2026-12-24, third session): the wear of one pass changes by 30–50 % from step to
 step there, and two fixed-step runs follow different paths.
@@ -208,6 +209,9 @@ def compare(args) -> int:
         print(f"  control (fixed step, {np.median(ctl['delta'][:int(np.searchsorted(ctl['m'], M))]) * 1e3:.4f} mm): "
               f"largest difference {dc * 1e3:.4f} mm; adaptive / control {ratio:.2f} "
               f"(accepted <= {CONTROL_RATIO:g}: {'PASS' if ratio <= CONTROL_RATIO else 'FAIL'})")
+    if args.plot is not None:
+        _plot_departure(fx, ad, ctl, M, args.plot)
+        print(f"  figure: {args.plot}")
     peak_f = _at(fx, M, "cum").max()
     for t_mm in np.arange(0.1, peak_f * 1e3 + 1e-9, 0.1):
         t = t_mm * 1e-3
@@ -282,6 +286,39 @@ def noise(args) -> int:
     return 0
 
 
+def _plot_departure(fx: dict, ad: dict, ctl: dict | None, M: float, path) -> None:
+    """Figure of ``compare --plot``: over mileage, the largest profile difference of the adaptive
+    run (and the control) from the fixed run, and qR of the wheel whose qR falls most, per run."""
+    from matplotlib.figure import Figure
+
+    from railwear.wear.report import save_figure
+    from railwear.wear.samples import WHEEL_NAMES
+
+    grid = np.linspace(0.0, M, 200)[1:]
+    runs = [("adaptive", ad, "C1")] + ([] if ctl is None else [("control (fixed, other step)", ctl, "C2")])
+    fig = Figure(figsize=(8, 7), layout="tight")
+    a1, a2 = fig.subplots(2, 1, sharex=True)
+    for name, r, col in runs:
+        d = [np.max(np.abs(_at(fx, m, "dr") - _at(r, m, "dr"))) * 1e3 for m in grid]
+        a1.plot(grid / 1e3, d, color=col, label=name)
+    a1.axhline(0.02, color="k", ls="--", lw=1, label="issue 19: 0.02 mm")
+    a1.set_ylabel("largest profile difference from the fixed run [mm]")
+    a1.legend(fontsize=8)
+    if fx["flange"] is not None:
+        w = int(np.argmin(fx["flange"][-1, :, 2]))
+        for name, r, col in [("fixed", fx, "C0")] + runs:
+            if r["flange"] is not None:
+                k = int(np.searchsorted(r["m"], M, side="right"))
+                a2.plot(r["m"][:k] / 1e3, r["flange"][:k, w, 2] * 1e3, color=col, label=name)
+        a2.set_ylabel(f"flange slope qR of wheel {WHEEL_NAMES[w]} [mm]")
+        a2.legend(fontsize=8)
+    a2.set_xlabel("mileage [km]")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    a1.set_title("adaptive against fixed depth step (issue 19)")
+    save_figure(fig, path)
+
+
 def _tread_cv(depth_mean, y) -> float:
     sel = (y >= -0.020) & (y <= 0.040)
     d = depth_mean[sel]
@@ -334,6 +371,7 @@ def main(argv=None) -> int:
     c.add_argument("adaptive", type=Path)
     c.add_argument("--at-km", type=float, default=None)
     c.add_argument("--control", type=Path, default=None, help="a second fixed-step run (slightly different step)")
+    c.add_argument("--plot", type=Path, default=None, help="figure: the departures and qR over mileage (png, pdf, svg)")
     c.set_defaults(func=compare)
     n = sub.add_parser("noise", help="change of each step's wear distribution per mileage band")
     n.add_argument("runs", type=Path, nargs="+")
