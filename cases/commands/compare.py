@@ -20,7 +20,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="re-profiling mileage of runs side by side (EN 15313 limits)",
                        description="Tabulate the re-profiling mileage of run result files (or of the runs of "
                                    "a sweep's <sweep>_results.csv): the first EN 15313 limit reached "
-                                   "(mileage, limit, wheel) and the mileage of each limit, per run.")
+                                   "(mileage, limit, wheel) and the mileage of each limit, per run; for a run "
+                                   "that reached none, the first limit projected from the trend of its last "
+                                   "half of mileage (an extrapolation, marked so).")
     p.add_argument("results", type=Path, nargs="+", metavar="RESULT",
                    help="run result files (.h5) or a sweep results table (<sweep>_results.csv)")
     add_json(p, "the rows")
