@@ -98,7 +98,8 @@ DEFAULT_STEP_CHANGE_TOLERANCE = 0.2
 #: an override of wear.until / wear.step_control drops the keys that do not apply to the new value
 #: (unless the same override sets them)
 _DROPPED_BY = {("until", "reprofile"): ("mileage_km", "trips"), ("until", "mileage"): ("max_mileage_km",),
-               ("step_control", "fixed"): ("step_max_mm", "step_growth", "step_change_tolerance")}
+               ("step_control", "fixed"): ("step_max_mm", "step_growth", "step_change_tolerance",
+                                           "step_change_measure")}
 #: groups of keys of which at most one may be given; an override of one drops the others
 _EXCLUSIVE = (("wheel", ("profile", "a", "file")), ("wear", ("mileage_km", "trips")))
 
@@ -695,6 +696,13 @@ class WearSection(BaseModel):
         description="Relative change of the wear-rate distribution per step above which the "
                     "adaptive step shrinks back [-], in (0, 2]. Only with step_control = "
                     "'adaptive'. Default 0.2 [A]. → case.wear.step_change_tolerance")
+    step_change_measure: Literal["all_wheels", "largest_wheel"] | None = Field(
+        None,
+        description="How the adaptive step's change per step is taken over the 8 wheels: "
+                    "'all_wheels' (summed over all wheels; default) or 'largest_wheel' (each "
+                    "wheel's own, the largest: a leading flange whose wear moves holds the step "
+                    "even where the other wheels' wear is steady). Only with step_control = "
+                    "'adaptive'. → case.wear.step_change_measure")
     limits: LimitsSection = Field(
         default_factory=LimitsSection,
         description="[wear.limits]: the EN 15313 limits (920 mm wheel, assumed values [A]) and "
@@ -714,7 +722,7 @@ class WearSection(BaseModel):
             raise KeyedError("max_mileage_km", "only used with until = 'reprofile' (until is 'mileage': "
                                                "give mileage_km or trips)")
         if self.step_control == "fixed":
-            for key in ("step_max_mm", "step_growth", "step_change_tolerance"):
+            for key in ("step_max_mm", "step_growth", "step_change_tolerance", "step_change_measure"):
                 if getattr(self, key) is not None:
                     raise KeyedError(key, "only used with step_control = 'adaptive'")
         elif self.step_max_mm is not None and self.step_max_mm < self.step_mm:
@@ -973,6 +981,7 @@ class WearCase:
     step_max: float = DEFAULT_STEP_MAX_MM * 1e-3            #: largest adaptive step [m]
     step_growth: float = DEFAULT_STEP_GROWTH                #: adaptive growth factor [-]
     step_change_tolerance: float = DEFAULT_STEP_CHANGE_TOLERANCE  #: adaptive tolerance [-]
+    step_change_measure: str = "all_wheels"  #: 'all_wheels' | 'largest_wheel' (wear.step_control)
     limits: "LimitsCase" = field(default_factory=lambda: LimitsCase())  #: the EN 15313 limits (SI)
 
 
@@ -1096,6 +1105,7 @@ class Case:
                           step_max=(we.step_max_mm or max(DEFAULT_STEP_MAX_MM, we.step_mm)) * 1e-3,
                           step_growth=we.step_growth or DEFAULT_STEP_GROWTH,
                           step_change_tolerance=we.step_change_tolerance or DEFAULT_STEP_CHANGE_TOLERANCE,
+                          step_change_measure=we.step_change_measure or "all_wheels",
                           limits=LimitsCase(sh_max=we.limits.sh_max_mm / 1e3, sd_min=we.limits.sd_min_mm / 1e3,
                                             sd_max=we.limits.sd_max_mm / 1e3, qr_min=we.limits.qr_min_mm / 1e3,
                                             stop_on=tuple(we.limits.stop_on))),

@@ -115,7 +115,8 @@ def loop_settings(case, mileage: float):
 
     we = case.wear
     lim = we.limits
-    control = (StepControl(delta_d_max=we.step_max, growth=we.step_growth, tolerance=we.step_change_tolerance)
+    control = (StepControl(delta_d_max=we.step_max, growth=we.step_growth, tolerance=we.step_change_tolerance,
+                           measure=we.step_change_measure)
                if we.step_control == "adaptive" else None)
     return LoopSettings(mileage=mileage, delta_d=we.step, window_fraction=we.smoothing_fraction,
                         smoothing_passes=we.smoothing_passes,

@@ -730,6 +730,10 @@ def test_without_traffic_the_cycle_is_one_leg_or_the_round_trip(folder):
     (LIMESTONE, 'step_control = "adaptive"\nstep_growth = 1.0', "", "wear.step_growth", "greater than 1"),
     (LIMESTONE, 'step_control = "adaptive"\nstep_change_tolerance = 0.0', "", "wear.step_change_tolerance",
      "greater than 0"),
+    (LIMESTONE, 'step_control = "adaptive"\nstep_change_measure = "mean"', "", "wear.step_change_measure",
+     "'all_wheels' or 'largest_wheel'"),
+    (LIMESTONE, 'step_change_measure = "largest_wheel"', "", "wear.step_change_measure",
+     "only used with step_control = 'adaptive'"),
 ])
 def test_bad_legs_and_long_term_keys_one_line(folder, legs, wear, line, key, reason):
     with pytest.raises(ConfigError) as ei:

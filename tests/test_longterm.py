@@ -15,7 +15,7 @@ from railwear.wear.limits import (LIMIT_NAMES, first_limit, limit_crossings, lim
 from railwear.wear.loop import Leg, LoopSettings, wear_loop
 from railwear.wear.measures import normal_wear_depth, reference_depths, reference_points
 from railwear.wear.samples import synthetic_samples
-from railwear.wear.step_control import StepControl, next_depth_step, wear_rate_change
+from railwear.wear.step_control import StepControl, next_depth_step, step_change, wear_rate_change
 from railwear.wear.update import worn_profile
 
 # ---------------------------------------------------------------------------------------------
@@ -56,6 +56,32 @@ def test_rate_change_is_the_relative_l1_change():
     assert math.isnan(wear_rate_change(np.zeros(3), np.ones(3)))
     with pytest.raises(WearError, match="rate"):
         wear_rate_change(np.ones(3), np.ones(4))
+
+
+def test_the_largest_wheel_measure_sees_one_wheel_whose_wear_moves():
+    # 8 wheels with the same steady wear band, except wheel 0 whose band moves by its width
+    y = np.linspace(-0.06, 0.06, 1201)
+    band = lambda c: np.exp(-((y - c) / 2e-3) ** 2)
+    prev = np.stack([band(-0.035)] + [band(0.0)] * 7)
+    rate = np.stack([band(-0.033)] + [band(0.0)] * 7)        # moved by half its width
+    c_all, c_max = step_change(rate, prev), step_change(rate, prev, "largest_wheel")
+    assert c_all == pytest.approx(wear_rate_change(rate, prev))
+    assert c_max == pytest.approx(wear_rate_change(rate[0], prev[0])) and c_max > 0.5
+    assert c_all == pytest.approx(c_max / 8, rel=1e-6)        # diluted by the 7 steady wheels
+    # the all-wheel rule grows the step past this change, the largest-wheel rule shrinks it
+    assert c_all < 0.2 < c_max
+    assert next_depth_step(1e-5, c_all, math.nan, StepControl(), 1e-5) == pytest.approx(1.5e-5)
+    ctl = StepControl(measure="largest_wheel")
+    assert next_depth_step(2e-5, c_max, math.nan, ctl, 1e-5) == pytest.approx(2e-5 / 1.5)
+    # a wheel without wear is left out; no wear at all is NaN
+    rate0 = rate.copy()
+    rate0[3] = 0.0
+    assert step_change(rate0, prev, "largest_wheel") == pytest.approx(c_max)
+    assert math.isnan(step_change(np.zeros_like(rate), prev, "largest_wheel"))
+    with pytest.raises(WearError, match="measure"):
+        step_change(rate, prev, "mean")
+    with pytest.raises(WearError, match="measure"):
+        StepControl(measure="largest")
 
 
 @pytest.mark.parametrize("kw, field", [({"growth": 1.0}, "growth"), ({"delta_d_max": 0.0}, "delta_d_max"),
@@ -273,6 +299,11 @@ def test_adaptive_step_grows_on_a_steady_wear_distribution_and_gives_the_same_we
     assert math.isnan(ad.iterations[0].change) and ad.iterations[2].change < 0.05
     assert ad.mileage == pytest.approx(target)
     np.testing.assert_allclose(ad.iterations[-1].profiles_dr, fixed.iterations[-1].profiles_dr, atol=1e-10)
+    # each wheel's own distribution is steady too: the largest-wheel measure grows the same way
+    ctl_w = StepControl(delta_d_max=8 * d0, growth=2.0, tolerance=0.2, measure="largest_wheel")
+    adw = wear_loop(sim, [s1002()] * 8, LoopSettings(mileage=target, delta_d=d0, step_control=ctl_w), WS)
+    assert [it.delta_d for it in adw.iterations] == pytest.approx(peaks)
+    assert all(a.change <= b.change + 1e-12 for a, b in zip(ad.iterations[1:], adw.iterations[1:]))
 
 
 def test_stop_at_the_first_limit_and_the_crossing_lies_between_its_steps():

@@ -38,7 +38,7 @@ from railwear.wear.flange import FlangeLimits, flange_measures
 from railwear.wear.limits import LIMIT_NAMES, limit_crossings, limits_reached
 from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
-from railwear.wear.step_control import StepControl, next_depth_step, wear_rate_change
+from railwear.wear.step_control import StepControl, next_depth_step, step_change
 from railwear.wear.update import DEFAULT_MAX_CURVATURE_CHANGE, DEFAULT_SMOOTHING_PASSES, update_profiles
 
 __all__ = ["Leg", "LoopSettings", "Iteration", "LoopResult", "LoopState", "wear_loop", "STOP_REASONS"]
@@ -295,7 +295,8 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
                                   max_curvature_change=settings.max_curvature_change,
                                   smoothing_passes=settings.smoothing_passes)
             rate = upd.depth / upd.step_distance
-            change = wear_rate_change(rate, state.rate) if state.rate is not None else math.nan
+            change = (step_change(rate, state.rate, "all_wheels" if control is None else control.measure)
+                      if state.rate is not None else math.nan)
             nxt = delta_d if control is None else next_depth_step(delta_d, change, state.change, control,
                                                                    settings.delta_d)
             profiles = tuple(upd.profiles)

@@ -13,6 +13,13 @@ nothing. The rule (all quantities per cycle, ``k`` = step number, 1-based):
 
       c_k = Σ |r_k − r_{k−1}| / Σ |r_k|            (k ≥ 2; undefined for k = 1)
 
+  summed over all wheels and nodes (``measure = "all_wheels"``, the default), or per wheel w with
+  the largest taken (``measure = "largest_wheel"``): c_k = max_w Σ_y |r_k,w − r_{k−1},w| / Σ_y |r_k,w|.
+  The sum dilutes the one wheel whose flange wear moves: on the issue 19 proxy (fixed 0.01 mm
+  steps) the all-wheel c was 0.10–0.19 at 88–235 km while the leading wheel 1L's own was
+  0.17–0.37 (the other wheels 0.02–0.15), and the adaptive run's steps of 0.02 mm there set it
+  on a path of its own;
+
 * the next step, with the first step Δd_0, growth factor g > 1, ceiling Δd_max and tolerance
   c_tol:
 
@@ -42,24 +49,30 @@ import numpy as np
 
 from railwear.wear.errors import WearError
 
-__all__ = ["StepControl", "wear_rate_change", "next_depth_step", "DEFAULT_GROWTH", "DEFAULT_DELTA_D_MAX",
-           "DEFAULT_CHANGE_TOLERANCE"]
+__all__ = ["StepControl", "wear_rate_change", "step_change", "next_depth_step", "DEFAULT_GROWTH",
+           "DEFAULT_DELTA_D_MAX", "DEFAULT_CHANGE_TOLERANCE", "MEASURES"]
 
 DEFAULT_GROWTH = 1.5              #: g, factor per step [-] [A]
 DEFAULT_DELTA_D_MAX = 2.0e-5      #: Δd_max = 0.02 mm [A] (module doc)
 DEFAULT_CHANGE_TOLERANCE = 0.2    #: c_tol [-] [A]
+#: how c_k is taken over the wheels (module doc)
+MEASURES = ("all_wheels", "largest_wheel")
 
 
 @dataclass(frozen=True)
 class StepControl:
     """The adaptive step's parameters (SI): ``delta_d_max`` [m], ``growth`` g [-] (> 1),
-    ``tolerance`` c_tol [-] (> 0). The first step is the loop's ``delta_d``."""
+    ``tolerance`` c_tol [-] (> 0), ``measure`` of c_k over the wheels (:data:`MEASURES`). The
+    first step is the loop's ``delta_d``."""
 
     delta_d_max: float = DEFAULT_DELTA_D_MAX
     growth: float = DEFAULT_GROWTH
     tolerance: float = DEFAULT_CHANGE_TOLERANCE
+    measure: str = "all_wheels"
 
     def __post_init__(self):
+        if self.measure not in MEASURES:
+            raise WearError("measure", f"must be one of {', '.join(MEASURES)}, got {self.measure!r}")
         for name, lo in (("delta_d_max", 0.0), ("growth", 1.0), ("tolerance", 0.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
@@ -79,6 +92,23 @@ def wear_rate_change(rate, previous) -> float:
     if norm <= 0.0:
         return math.nan
     return float(np.sum(np.abs(r - p)) / norm)
+
+
+def step_change(rate, previous, measure: str = "all_wheels") -> float:
+    """c_k of two wear-rate distributions (n_wheels, n) [m/m] by ``measure`` (module doc): the
+    relative L1 change over all wheels, or the largest wheel's own (wheels without wear in
+    ``rate`` left out); NaN when there is no wear at all."""
+    if measure not in MEASURES:
+        raise WearError("measure", f"must be one of {', '.join(MEASURES)}, got {measure!r}")
+    if measure == "all_wheels":
+        return wear_rate_change(rate, previous)
+    r = np.asarray(rate, dtype=float)
+    p = np.asarray(previous, dtype=float)
+    if r.ndim != 2:
+        raise WearError("rate", f"must be (n_wheels, n) for measure 'largest_wheel', got shape {r.shape}")
+    per = [wear_rate_change(r[w], p[w] if p.ndim == 2 else p) for w in range(r.shape[0])]
+    per = [c for c in per if math.isfinite(c)]
+    return max(per) if per else math.nan
 
 
 def next_depth_step(delta_d: float, change: float, previous_change: float, control: StepControl,
