@@ -284,6 +284,11 @@ class ResultSummary:
     first_limit_wheel: str = ""
     limit_km: dict = field(default_factory=dict)
     cap_km: float = math.nan
+    #: a run that reached no limit: the first one projected from its trend (wear.limits.project_limits;
+    #: an extrapolation): mileage [km] (NaN: none), limit, wheel
+    projected_km: float = math.nan
+    projected_limit: str = ""
+    projected_wheel: str = ""
 
     def add_longterm(self, loop, until: str = "mileage", cap_km: float = math.nan) -> None:
         """Fill the long-term fields from a :class:`wear.loop.LoopResult` (None: nothing)."""
@@ -294,7 +299,13 @@ class ResultSummary:
             return
         self.stop_reason = loop.stop_reason or ""
         cross = loop.limit_crossings()
-        self._set_limits(cross, first_limit(cross, loop.stop_on), LIMIT_NAMES)
+        first = first_limit(cross, loop.stop_on)
+        self._set_limits(cross, first, LIMIT_NAMES)
+        if first is None and len(loop.iterations) >= 4:
+            _, proj = loop.projected_limits()
+            if proj is not None:
+                self.projected_km = proj.mileage / 1e3
+                self.projected_limit, self.projected_wheel = proj.limit, WHEEL_NAMES[proj.wheel]
 
     def _set_limits(self, cross, first, names) -> None:
         with np.errstate(all="ignore"):
@@ -315,7 +326,9 @@ class ResultSummary:
                 "retried_passes": self.retried_passes, "stop_reason": self.stop_reason, "until": self.until,
                 "reprofile_km": num(self.reprofile_km), "first_limit": self.first_limit or None,
                 "first_limit_wheel": self.first_limit_wheel or None,
-                "limit_km": {k: num(v) for k, v in self.limit_km.items()}}
+                "limit_km": {k: num(v) for k, v in self.limit_km.items()},
+                "projected_km": num(self.projected_km), "projected_limit": self.projected_limit or None,
+                "projected_wheel": self.projected_wheel or None}
 
     def lines(self) -> list[str]:
         out = [f"case {self.case_name}: {self.status}" + (f" ({self.reason})" if self.reason else ""),
@@ -331,6 +344,9 @@ class ResultSummary:
                        f"{self.reprofile_km:.1f} km (interpolated between wear steps)")
         elif self.until == "reprofile" and self.status == "complete":
             out.append(f"  no EN 15313 limit reached within {self.mileage_km:.1f} km")
+        if math.isfinite(self.projected_km):
+            out.append(f"  projected from the trend of the last half of the mileage (an extrapolation): "
+                       f"{self.projected_limit} on wheel {self.projected_wheel} at about {self.projected_km:.0f} km")
         reached = {k: v for k, v in self.limit_km.items() if math.isfinite(v)}
         if len(reached) > 1:
             out.append("  limits reached [km]  " + "  ".join(f"{k} {v:.1f}" for k, v in reached.items()))

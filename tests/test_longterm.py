@@ -299,6 +299,20 @@ def test_adaptive_step_grows_on_a_steady_wear_distribution_and_gives_the_same_we
     assert math.isnan(ad.iterations[0].change) and ad.iterations[2].change < 0.05
     assert ad.mileage == pytest.approx(target)
     np.testing.assert_allclose(ad.iterations[-1].profiles_dr, fixed.iterations[-1].profiles_dr, atol=1e-10)
+    # the fixed run reached no limit: the run summary reports the one projected from its trend
+    from railwear.cases.results import ResultSummary
+
+    assert not np.isfinite(fixed.limit_crossings()).any()
+    p, first = fixed.projected_limits()
+    np.testing.assert_array_equal(p.mileage, project_limits(fixed.mileages, fixed.flange_history, fixed.limits).mileage)
+    assert first is not None and first.mileage > fixed.mileage
+    summary = ResultSummary(status="complete", reason="", case_name="c", total_wear_area_mm2=0.0, wear_area_mm2={},
+                            mileage_km=fixed.mileage / 1e3, wall_time_s=1.0, result_file="c.h5", n_iterations=8)
+    summary.add_longterm(fixed, until="reprofile")
+    assert summary.projected_km == pytest.approx(first.mileage / 1e3) and summary.projected_limit == first.limit
+    text = "\n".join(summary.lines())
+    assert "no EN 15313 limit reached" in text and "an extrapolation" in text
+    assert summary.as_dict()["projected_km"] == pytest.approx(first.mileage / 1e3)
     # each wheel's own distribution is steady too: the largest-wheel measure grows the same way
     ctl_w = StepControl(delta_d_max=8 * d0, growth=2.0, tolerance=0.2, measure="largest_wheel")
     adw = wear_loop(sim, [s1002()] * 8, LoopSettings(mileage=target, delta_d=d0, step_control=ctl_w), WS)

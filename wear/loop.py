@@ -35,7 +35,7 @@ import numpy as np
 from railwear.wear.accumulate import WearSettings, accumulate_wear
 from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits, flange_measures
-from railwear.wear.limits import LIMIT_NAMES, limit_crossings, limits_reached
+from railwear.wear.limits import LIMIT_NAMES, first_limit, limit_crossings, limits_reached, project_limits
 from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
 from railwear.wear.step_control import StepControl, next_depth_step, step_change
@@ -199,6 +199,13 @@ class LoopResult:
         """(8, 4) mileage [m] at which each wheel reaches each limit (NaN: not reached),
         interpolated between steps (:func:`wear.limits.limit_crossings`)."""
         return limit_crossings(self.mileages, self.flange_history, self.limits)
+
+    def projected_limits(self, window_fraction: float = 0.5):
+        """The limits projected from the trend of the last ``window_fraction`` of the mileage
+        (:func:`wear.limits.project_limits`, an extrapolation) and the first of ``stop_on``
+        among them: ``(LimitProjection, LimitReached | None)``."""
+        p = project_limits(self.mileages, self.flange_history, self.limits, window_fraction)
+        return p, first_limit(p.mileage, self.stop_on)
 
 
 def _measures(profiles):

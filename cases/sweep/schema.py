@@ -88,9 +88,10 @@ __all__ = ["SweepError", "SweepFile", "ParameterSection", "DesignSection", "Outp
 
 #: numeric ResultSummary fields that can be collected (wear_area_mm2 also as wear_area_mm2.<wheel>;
 #: reprofile_km: the first EN 15313 limit of the wheels, limit_km.<limit>: the mileage at which the
-#: first wheel reached that limit, NaN when not reached)
+#: first wheel reached that limit, NaN when not reached; projected_km: a run that reached none, the
+#: first limit projected from its trend, an extrapolation)
 SUMMARY_FIELDS = ("total_wear_area_mm2", "mileage_km", "wall_time_s", "n_iterations", "wear_area_mm2",
-                  "reprofile_km", "limit_km")
+                  "reprofile_km", "limit_km", "projected_km")
 #: the sub-fields of the tables among SUMMARY_FIELDS (wheels; the limits of wear.limits.LIMIT_NAMES)
 SUMMARY_SUBFIELDS = {"wear_area_mm2": ("1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"),
                      "limit_km": ("Sh_max", "Sd_min", "Sd_max", "qR_min")}
@@ -272,7 +273,9 @@ class OutputsSection(BaseModel):
         description="ResultSummary fields: total_wear_area_mm2, mileage_km, wall_time_s, n_iterations, "
                     "wear_area_mm2 (all 8 wheels) or wear_area_mm2.<wheel> (1L … 4R), reprofile_km "
                     "(the first EN 15313 limit of stop_on), limit_km (all four) or limit_km.<limit> "
-                    "(Sh_max, Sd_min, Sd_max, qR_min: the mileage the first wheel reached it).")
+                    "(Sh_max, Sd_min, Sd_max, qR_min: the mileage the first wheel reached it), "
+                    "projected_km (a run that reached no limit: the first one projected from the "
+                    "trend of its last half of mileage, an extrapolation).")
 
     @field_validator("fields")
     @classmethod
