@@ -20,12 +20,11 @@ import tomllib
 from pathlib import Path
 
 from railwear.errors import UserInputError
+from railwear.wear.limits import PROJECTION_WINDOW
 
 __all__ = ["compare_rows", "format_table", "LIMITS"]
 
 LIMITS = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
-#: the fraction of a run's mileage (its end) whose trend the projection extrapolates [A]
-PROJECTION_WINDOW = 0.5
 
 
 def _num(v) -> float | None:
@@ -73,7 +72,7 @@ def row_of(path) -> dict:
 def _projected(r) -> dict | None:
     """The projected first limit of a run that reached none (module doc), or None when its
     trend approaches no limit (or it has too few steps)."""
-    p, first = r.projected_limits(PROJECTION_WINDOW)
+    p, first = r.projected_limits()
     if first is None:
         return None
     j = LIMITS.index(first.limit)

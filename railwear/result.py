@@ -254,22 +254,23 @@ class Result:
                        f"{', '.join(f'{m / 1e3:g}' for m in self.profiles_at) or 'none'} km, steps up to "
                        f"{self.profiles.mileage_m[-1] / 1e3:g} km")
 
-    def projected_limits(self, window_fraction: float = 0.5):
+    def projected_limits(self, window_fraction: float | None = None):
         """Project when each wheel reaches each EN 15313 limit [A] from the trend of the run's
-        last ``window_fraction`` of mileage (:func:`railwear.wear.limits.project_limits`: a
+        last ``window_fraction`` of mileage (default ``wear.limits.PROJECTION_WINDOW``, one half) (:func:`railwear.wear.limits.project_limits`: a
         least-squares line per wheel and limit; an extrapolation, not a run to the limit).
         Returns ``(LimitProjection, LimitReached | None)``: the (8, 4) projected mileages [m]
         with their range, and the first of the run's ``stop_on`` limits projected (the wheel as
         an index into :attr:`wheels`). KeyError for a file without long-term measures."""
         from railwear.wear.flange import FlangeLimits
-        from railwear.wear.limits import first_limit, project_limits
+        from railwear.wear.limits import PROJECTION_WINDOW, first_limit, project_limits
 
         if self.profiles is None or self.limits is None:
             raise KeyError("the run has no EN 15313 measures over mileage (a file before issue 19?)")
         values = dict(zip(self.limits.names, (float(v) for v in self.limits.value_m)))
         lim = FlangeLimits(sh_max=values["Sh_max"], sd_min=values["Sd_min"], sd_max=values["Sd_max"],
                            qr_min=values["qR_min"])
-        p = project_limits(self.profiles.mileage_m, self.profiles.flange, lim, window_fraction)
+        p = project_limits(self.profiles.mileage_m, self.profiles.flange, lim,
+                           PROJECTION_WINDOW if window_fraction is None else window_fraction)
         return p, first_limit(p.mileage, stop_on=self.limits.stop_on)
 
     def wheel_index(self, name: str) -> int:

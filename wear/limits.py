@@ -40,7 +40,7 @@ from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits
 
 __all__ = ["LIMIT_NAMES", "LimitReached", "LimitProjection", "limit_margins", "limit_crossings", "first_limit",
-           "limits_reached", "project_limits"]
+           "limits_reached", "project_limits", "PROJECTION_WINDOW"]
 
 #: the limit checks, in this order everywhere (result files, tables)
 LIMIT_NAMES = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
@@ -149,6 +149,8 @@ def first_limit(crossings, stop_on=LIMIT_NAMES) -> LimitReached | None:
 
 #: a margin whose fitted fall over the projection window is below this does not approach [m]
 FLAT = 1e-9
+#: the fraction of a run's mileage (its end) whose trend a projection fits [A]
+PROJECTION_WINDOW = 0.5
 
 
 class LimitProjection(NamedTuple):
@@ -173,7 +175,7 @@ def _fit_crossing(M: np.ndarray, m: np.ndarray, m_end: float) -> float:
     return max(-alpha / beta, m_end)
 
 
-def project_limits(mileage, flange, limits: FlangeLimits | None = None, window_fraction: float = 0.5,
+def project_limits(mileage, flange, limits: FlangeLimits | None = None, window_fraction: float = PROJECTION_WINDOW,
                    min_steps: int = 4) -> LimitProjection:
     """Project when each wheel reaches each limit from the trend of its margin (module doc).
 

@@ -35,7 +35,8 @@ import numpy as np
 from railwear.wear.accumulate import WearSettings, accumulate_wear
 from railwear.wear.errors import WearError
 from railwear.wear.flange import FlangeLimits, flange_measures
-from railwear.wear.limits import LIMIT_NAMES, first_limit, limit_crossings, limits_reached, project_limits
+from railwear.wear.limits import (LIMIT_NAMES, PROJECTION_WINDOW, first_limit, limit_crossings, limits_reached,
+                                  project_limits)
 from railwear.wear.measures import reference_depths, reference_points_of
 from railwear.wear.samples import ContactSamples
 from railwear.wear.step_control import StepControl, next_depth_step, step_change
@@ -200,7 +201,7 @@ class LoopResult:
         interpolated between steps (:func:`wear.limits.limit_crossings`)."""
         return limit_crossings(self.mileages, self.flange_history, self.limits)
 
-    def projected_limits(self, window_fraction: float = 0.5):
+    def projected_limits(self, window_fraction: float = PROJECTION_WINDOW):
         """The limits projected from the trend of the last ``window_fraction`` of the mileage
         (:func:`wear.limits.project_limits`, an extrapolation) and the first of ``stop_on``
         among them: ``(LimitProjection, LimitReached | None)``."""
