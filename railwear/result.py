@@ -256,8 +256,9 @@ class Result:
 
     def projected_limits(self, window_fraction: float | None = None):
         """Project when each wheel reaches each EN 15313 limit [A] from the trend of the run's
-        last ``window_fraction`` of mileage (default ``wear.limits.PROJECTION_WINDOW``, one half) (:func:`railwear.wear.limits.project_limits`: a
-        least-squares line per wheel and limit; an extrapolation, not a run to the limit).
+        last ``window_fraction`` of mileage (default ``wear.limits.PROJECTION_WINDOW``, one
+        half; :func:`railwear.wear.limits.project_limits`: a least-squares line per wheel and
+        limit; an extrapolation, not a run to the limit).
         Returns ``(LimitProjection, LimitReached | None)``: the (8, 4) projected mileages [m]
         with their range, and the first of the run's ``stop_on`` limits projected (the wheel as
         an index into :attr:`wheels`). KeyError for a file without long-term measures."""
