@@ -301,7 +301,7 @@ class ResultSummary:
         cross = loop.limit_crossings()
         first = first_limit(cross, loop.stop_on)
         self._set_limits(cross, first, LIMIT_NAMES)
-        if first is None and len(loop.iterations) >= 4:
+        if first is None:           # project_limits gives none with fewer than 4 steps in its window
             _, proj = loop.projected_limits()
             if proj is not None:
                 self.projected_km = proj.mileage / 1e3
