@@ -333,6 +333,10 @@ def test_stop_at_the_first_limit_and_the_crossing_lies_between_its_steps():
     first = first_limit(c, ("Sh_max",))
     M = res.mileages
     assert M[-2] < first.mileage <= M[-1]
+    # a step that reaches the limit and the mileage cap at once stopped at the limit
+    capped = wear_loop(sim, [s1002()] * 8, LoopSettings(mileage=M[-1], delta_d=2e-6, limits=lim, stop_at_limit=True,
+                                                        stop_on=("Sh_max",)), WS)
+    assert len(capped.iterations) == 3 and capped.mileage == pytest.approx(M[-1]) and capped.stop_reason == "limit"
 
 
 def test_resumed_loop_gives_the_same_steps():

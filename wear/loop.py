@@ -322,10 +322,11 @@ def wear_loop(simulate, profiles, settings: LoopSettings, wear_settings: WearSet
             res.profiles, res.state = profiles, state
             res.last_samples = samples
             res.last_run = run
-            if mileage >= target * (1 - 1e-9):
-                res.stop_reason = "mileage"
-            elif settings.stop_at_limit and limits_reached(flange, settings.limits, settings.stop_on).any():
+            # a step that reaches a limit and the mileage cap at once stopped at the limit
+            if settings.stop_at_limit and limits_reached(flange, settings.limits, settings.stop_on).any():
                 res.stop_reason = "limit"
+            elif mileage >= target * (1 - 1e-9):
+                res.stop_reason = "mileage"
             elif k + 1 >= settings.max_iterations:
                 res.stop_reason = "max_steps"
             if on_iteration is not None:
