@@ -35,8 +35,8 @@ dimension scales). Layout (format_version 1, SI, units as ``unit`` attributes)::
     limits/value_m (limit) [m]; mileage_m (wheel, limit) [m] when each wheel reached each
                limit, interpolated between steps (NaN: not reached); stop_on (str); attrs
                source, first_mileage_m (NaN: none), first_wheel, first_limit ("" : none)
-    output_profiles/mileage_m, iteration (k): the [output] profiles_at_km reached, and the
-               iteration whose profiles (iterations/dr) they are
+    output_profiles/mileage_m, iteration (one entry per [output] profiles_at_km mileage reached):
+               the mileage [m] and the iteration whose profiles (iterations/dr) they are
     samples/             the contact samples of the last iteration (of its last traffic leg), thinned (wear.samples
                          layout; time (sample) is a scale, wheel and samples/patch attached)
     history/             failed runs only: the dynamics of the failed iteration up to the
@@ -302,10 +302,12 @@ class ResultSummary:
         first = first_limit(cross, loop.stop_on)
         self._set_limits(cross, first, LIMIT_NAMES)
         if first is None:           # project_limits gives none with fewer than 4 steps in its window
-            _, proj = loop.projected_limits()
-            if proj is not None:
-                self.projected_km = proj.mileage / 1e3
-                self.projected_limit, self.projected_wheel = proj.limit, WHEEL_NAMES[proj.wheel]
+            self._set_projection(loop.projected_limits()[1])
+
+    def _set_projection(self, proj) -> None:
+        if proj is not None:
+            self.projected_km = proj.mileage / 1e3
+            self.projected_limit, self.projected_wheel = proj.limit, WHEEL_NAMES[proj.wheel]
 
     def _set_limits(self, cross, first, names) -> None:
         with np.errstate(all="ignore"):
@@ -343,12 +345,12 @@ class ResultSummary:
             out.append(f"  first EN 15313 limit [A]: {self.first_limit} on wheel {self.first_limit_wheel} at "
                        f"{self.reprofile_km:.1f} km (interpolated between wear steps)")
         elif self.until == "reprofile" and self.status == "complete":
-            out.append(f"  no EN 15313 limit reached within {self.mileage_km:.1f} km")
+            out.append(f"  none of the stop_on EN 15313 limits reached within {self.mileage_km:.1f} km")
         if math.isfinite(self.projected_km):
             out.append(f"  projected from the trend of the last half of the mileage (an extrapolation): "
                        f"{self.projected_limit} on wheel {self.projected_wheel} at about {self.projected_km:.0f} km")
         reached = {k: v for k, v in self.limit_km.items() if math.isfinite(v)}
-        if len(reached) > 1:
+        if len(reached) > 1 or (reached and not math.isfinite(self.reprofile_km)):
             out.append("  limits reached [km]  " + "  ".join(f"{k} {v:.1f}" for k, v in reached.items()))
         for line in self.retried_passes:
             out.append(f"  retried at half the step: {line}")
@@ -386,4 +388,21 @@ def read_summary(path) -> ResultSummary:
             first = (LimitReached(float(g.attrs["first_mileage_m"]), list(WHEEL_NAMES).index(str(g.attrs["first_wheel"])), fl)
                      if fl else None)
             s._set_limits(g["mileage_m"][()], first, names)
+            if first is None:
+                s._set_projection(_projection_from_file(f))
         return s
+
+
+def _projection_from_file(f):
+    """The first of the run's stop_on limits projected from the file's flange history
+    (:func:`wear.limits.project_limits`, as ``Result.projected_limits``); None: none."""
+    from railwear.wear.limits import first_limit, limits_from_values, project_limits
+
+    it = f["iterations"]
+    if "flange" not in it or "initial" not in f or "flange" not in f["initial"]:
+        return None
+    lim = limits_from_values(f["limits/value_m"][()])
+    mileage = np.concatenate([[0.0], it["mileage_m"][()]])
+    flange = np.concatenate([f["initial/flange"][()][None], it["flange"][()]])
+    p = project_limits(mileage, flange, lim)
+    return first_limit(p.mileage, tuple(rh5.strings(f["limits/stop_on"])))

@@ -458,7 +458,7 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
     :class:`railwear.hdf5.ResultFileError`."""
     from railwear import hdf5 as rh5
     from railwear.contact.profiles import WheelProfile
-    from railwear.wear.flange import FlangeLimits
+    from railwear.wear.limits import limits_from_values
     from railwear.wear.report import plot_measures, plot_profiles, plot_profiles_at, plot_wear_depth
 
     out_dir = Path(out_dir)
@@ -489,8 +489,7 @@ def plot_result(result_file, out_dir, line=None) -> list[str]:
             flange = np.concatenate([f["initial/flange"][()][None], it["flange"][()]])
             depth_at = np.concatenate([np.zeros((1, *it["depth_at"].shape[1:])), it["depth_at"][()]])
             con = np.concatenate([f["initial/conicity"][()][None], it["conicity"][()]])
-            v = f["limits/value_m"][()]
-            limits = FlangeLimits(sh_max=float(v[0]), sd_min=float(v[1]), sd_max=float(v[2]), qr_min=float(v[3]))
+            limits = limits_from_values(f["limits/value_m"][()])
             stop_on = tuple(rh5.strings(f["limits/stop_on"]))
             at_m = f["output_profiles/mileage_m"][()]
             at_it = f["output_profiles/iteration"][()]

@@ -262,14 +262,11 @@ class Result:
         Returns ``(LimitProjection, LimitReached | None)``: the (8, 4) projected mileages [m]
         with their range, and the first of the run's ``stop_on`` limits projected (the wheel as
         an index into :attr:`wheels`). KeyError for a file without long-term measures."""
-        from railwear.wear.flange import FlangeLimits
-        from railwear.wear.limits import PROJECTION_WINDOW, first_limit, project_limits
+        from railwear.wear.limits import PROJECTION_WINDOW, first_limit, limits_from_values, project_limits
 
         if self.profiles is None or self.limits is None:
             raise KeyError("the run has no EN 15313 measures over mileage (a file before issue 19?)")
-        values = dict(zip(self.limits.names, (float(v) for v in self.limits.value_m)))
-        lim = FlangeLimits(sh_max=values["Sh_max"], sd_min=values["Sd_min"], sd_max=values["Sd_max"],
-                           qr_min=values["qR_min"])
+        lim = limits_from_values(self.limits.value_m)
         p = project_limits(self.profiles.mileage_m, self.profiles.flange, lim,
                            PROJECTION_WINDOW if window_fraction is None else window_fraction)
         return p, first_limit(p.mileage, stop_on=self.limits.stop_on)

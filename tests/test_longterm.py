@@ -283,7 +283,7 @@ def test_steps_end_at_the_chosen_mileages_and_the_target():
     assert res.stop_reason == "mileage"
 
 
-def test_adaptive_step_grows_on_a_steady_wear_distribution_and_gives_the_same_wear():
+def test_adaptive_step_grows_on_a_steady_wear_distribution_and_gives_the_same_wear(tmp_path):
     """With samples that do not change, the wear-rate distribution is steady (c = 0 up to the
     profile's effect on the mapping), so the step grows to its maximum; and the wear after a
     given mileage is that of the fixed step."""
@@ -311,8 +311,16 @@ def test_adaptive_step_grows_on_a_steady_wear_distribution_and_gives_the_same_we
     summary.add_longterm(fixed, until="reprofile")
     assert summary.projected_km == pytest.approx(first.mileage / 1e3) and summary.projected_limit == first.limit
     text = "\n".join(summary.lines())
-    assert "no EN 15313 limit reached" in text and "an extrapolation" in text
+    assert "none of the stop_on EN 15313 limits reached" in text and "an extrapolation" in text
     assert summary.as_dict()["projected_km"] == pytest.approx(first.mileage / 1e3)
+    # the summary of the result file (railwear show, a resumed sweep) gives the same projection
+    from railwear.cases.results import read_summary, write_result
+
+    path = write_result(tmp_path / "c.h5", case_name="c", case_toml="", status="complete", loop=fixed,
+                        longterm={"until": "reprofile", "mileage_target_m": 1e9})
+    from_file = read_summary(path)
+    assert from_file.projected_km == pytest.approx(summary.projected_km, rel=1e-12)
+    assert (from_file.projected_limit, from_file.projected_wheel) == (summary.projected_limit, summary.projected_wheel)
     # each wheel's own distribution is steady too: the largest-wheel measure grows the same way
     ctl_w = StepControl(delta_d_max=8 * d0, growth=2.0, tolerance=0.2, measure="largest_wheel")
     adw = wear_loop(sim, [s1002()] * 8, LoopSettings(mileage=target, delta_d=d0, step_control=ctl_w), WS)
@@ -371,3 +379,16 @@ def test_bad_loop_settings():
         LoopSettings(mileage=1.0, stop_on=("Sd",))
     with pytest.raises(WearError, match="stops"):
         LoopSettings(mileage=1.0, stops=(-5.0,))
+
+
+def test_summary_lists_a_limit_reached_that_is_not_in_stop_on():
+    """stop_on = qR_min only, Sd_max reached: the summary says none of stop_on was reached and
+    still names the one limit that was."""
+    from railwear.cases.results import ResultSummary
+
+    s = ResultSummary(status="complete", reason="", case_name="c", total_wear_area_mm2=0.0, wear_area_mm2={},
+                      mileage_km=500.0, wall_time_s=1.0, result_file="c.h5", n_iterations=8, until="reprofile",
+                      limit_km={"Sh_max": math.nan, "Sd_min": math.nan, "Sd_max": 312.5, "qR_min": math.nan})
+    text = "\n".join(s.lines())
+    assert "none of the stop_on EN 15313 limits reached within 500.0 km" in text
+    assert "limits reached [km]  Sd_max 312.5" in text

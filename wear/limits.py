@@ -48,6 +48,15 @@ LIMIT_NAMES = ("Sh_max", "Sd_min", "Sd_max", "qR_min")
 _CHECKS = ((0, +1, "sh_max"), (1, -1, "sd_min"), (1, +1, "sd_max"), (2, -1, "qr_min"))
 
 
+def limits_from_values(value_m) -> FlangeLimits:
+    """:class:`FlangeLimits` from the 4 values [m] in :data:`LIMIT_NAMES` order (a result
+    file's ``limits/value_m``)."""
+    v = np.asarray(value_m, dtype=float).reshape(-1)
+    if v.shape != (len(LIMIT_NAMES),):
+        raise WearError("value_m", f"must hold {len(LIMIT_NAMES)} limits ({', '.join(LIMIT_NAMES)}), got {v.size}")
+    return FlangeLimits(**{field: float(v[j]) for j, (_, _, field) in enumerate(_CHECKS)})
+
+
 @dataclass(frozen=True)
 class LimitReached:
     """The first limit reached: ``mileage`` [m], ``wheel`` (index), ``limit`` (name, one of
