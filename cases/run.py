@@ -235,6 +235,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     from railwear.cases.checkpoint import checkpoint_path, read_checkpoint, remove_checkpoint, write_checkpoint
     from railwear.contact.conicity import table_conicity
     from railwear.contact.creep_law import creep_table
+    from railwear.contact.errors import ContactError, ProfileError
     from railwear.wagon_model.chunks import select_rows
     from railwear.wagon_model.errors import WagonModelError
     from railwear.wagon_model.irregularities import TrackIrregularities
@@ -408,7 +409,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     try:
         loop = wear_loop(simulate, profiles0, settings, wsettings, on_iteration=on_iteration, conicity=conicity,
                          resume=None if resumed is None else resumed.resume())
-    except (WagonModelError, WearError) as exc:
+    except (WagonModelError, WearError, ContactError, ProfileError) as exc:   # the physics failed: a failed result
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
         loop = getattr(exc, "loop", None)
         history = getattr(exc, "result", None)     # the dynamics up to the failure

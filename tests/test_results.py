@@ -179,6 +179,28 @@ def test_injected_failure_keeps_completed_iterations(tmp_path):
     assert r.history is None                 # a wear-side failure: no dynamics to keep
 
 
+def test_contact_failure_inside_the_loop_writes_a_failed_result(tmp_path, monkeypatch):
+    """A ContactError of the worn profiles (here: in the profile update) is a failed run with its
+    result file, not an escaping exception that leaves only the checkpoint."""
+    from railwear.contact.errors import ContactError
+    from railwear.wear import loop as loop_mod
+
+    calls = {"n": 0}
+    real = loop_mod.update_profiles
+
+    def failing_update(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise ContactError("no rigid contact at y = 9 mm on the worn profile")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(loop_mod, "update_profiles", failing_update)
+    s = run_case(_case(tmp_path, km=0.06), quiet=True)
+    assert s.status == "failed" and "ContactError" in s.reason and s.n_iterations == 0
+    r = railwear.open_result(s.result_file)
+    assert r.failed and "no rigid contact" in r.meta.reason and r.profiles.dr.shape[0] == 1
+
+
 def test_notebook_style(straight_run, derailed_run):
     """What a notebook does: open, plot into the user's Axes, read a failed run's history."""
     import matplotlib
