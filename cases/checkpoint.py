@@ -111,8 +111,9 @@ def write_checkpoint(path, *, case_name: str, case_toml: str, stretch, workers: 
 def read_checkpoint(path, case, stretch=None, workers: int = 1) -> tuple[Checkpoint | None, str]:
     """``(checkpoint, "")`` if ``path`` holds a checkpoint of this run (``case``, ``stretch`` (s0,
     s1) [m] or None, ``workers``), else ``(None, why not)``: missing, unreadable, of another case,
-    stretch or number of workers."""
-    from railwear.cases.config import same_case
+    stretch or number of workers. The case may differ in its stop criterion and output-only keys
+    (:func:`cases.config.resumable_case`)."""
+    from railwear.cases.config import resumable_case
     from railwear.contact.profiles import WheelProfile
     from railwear.wear.loop import Iteration, LoopState
 
@@ -121,7 +122,7 @@ def read_checkpoint(path, case, stretch=None, workers: int = 1) -> tuple[Checkpo
         return None, "no checkpoint"
     try:
         with rh5.reading(path, kind="checkpoint") as f:
-            if not same_case(rh5.text(f["case_toml"]), case):
+            if not resumable_case(rh5.text(f["case_toml"]), case):
                 return None, f"{path.name} belongs to another version of the case"
             if not np.array_equal(np.asarray(f.attrs["stretch_m"], float), _stretch(stretch), equal_nan=True):
                 return None, f"{path.name} was written for another stretch"

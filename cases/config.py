@@ -1211,6 +1211,27 @@ def same_case(stored_toml: str, case: Case) -> bool:
     return dataclasses.replace(stored, name=case.name, source=case.source) == case
 
 
+#: what a checkpoint's case may differ in and still resume: where the run stops and what it
+#: writes, none of the physics of a step already taken (cases.checkpoint)
+RESUME_FREE_KEYS = {"wear": ("mileage", "trips", "until", "max_mileage", "max_steps", "limits"),
+                    "output": ("figures", "thin_samples", "profiles_at")}
+
+
+def resumable_case(stored_toml: str, case: Case) -> bool:
+    """Whether a checkpoint written for the case echo ``stored_toml`` may resume ``case``:
+    :func:`same_case` up to :data:`RESUME_FREE_KEYS` (a longer target, a higher max_steps or
+    another limit does not discard the steps already taken)."""
+    if same_case(stored_toml, case):
+        return True
+    try:
+        stored = parse_case(stored_toml, source=case.source, base_dir=case.base_dir or None)
+    except (ConfigError, ValueError, TypeError):
+        return False
+    free = {sec: dataclasses.replace(getattr(stored, sec), **{k: getattr(getattr(case, sec), k) for k in keys})
+            for sec, keys in RESUME_FREE_KEYS.items()}
+    return dataclasses.replace(stored, name=case.name, source=case.source, **free) == case
+
+
 def parse_case(text: str, source: str = "<string>", base_dir=None) -> Case:
     """Validate the TOML ``text`` of a case; relative paths resolve against ``base_dir`` (default:
     the current directory). ``source`` names the case in errors and gives ``case.name``."""

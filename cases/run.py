@@ -309,6 +309,11 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     resumed = None
     if resume and case.output.checkpoint:
         resumed, why = read_checkpoint(cp_path, case, span, workers)
+        if resumed is not None and (resumed.iterations[-1].mileage >= mileage * (1 - 1e-9)
+                                    or len(resumed.iterations) >= case.wear.max_steps):
+            why = (f"its {len(resumed.iterations)} steps ({resumed.iterations[-1].mileage / 1e3:.1f} km) reach the "
+                   f"case's target ({mileage / 1e3:.1f} km, max_steps {case.wear.max_steps}) already")
+            resumed = None
         if resumed is not None:
             state["iteration"] = len(resumed.iterations)
             state["retried"] = list(resumed.retried)
@@ -392,9 +397,10 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
         # are freed before the next pass (memory flat in the number of iterations)
         if res.last_samples is not None and thin > 1:
             res.last_samples = state["thinned"] = _thin_copy(res.last_samples, thin)
-        if case.output.checkpoint and not res.stop_reason:
+        if case.output.checkpoint and res.stop_reason in ("", "max_steps"):
             # the state after this step (not after the last one: the result file follows), so
-            # that an interrupted run resumes here
+            # that an interrupted run resumes here; a run stopped by max_steps keeps its
+            # checkpoint, to go on with a higher max_steps
             try:
                 write_checkpoint(cp_path, case_name=case.name, case_toml=case.to_toml(), stretch=span,
                                  workers=workers, loop=res, retried=state["retried"],
@@ -429,7 +435,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     except OSError as exc:      # the folder went away or filled up during the run
         raise OutputError(f"output file {result_file}: cannot write the {status} run's result: "
                           f"{exc.strerror or ' '.join(str(exc).split())}") from None
-    if status == "complete":
+    if status == "complete" and loop.stop_reason != "max_steps":
         remove_checkpoint(cp_path)
     areas = {}
     total = 0.0

@@ -138,10 +138,17 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_the_same_result(cas
     assert cp.is_file()
     assert read_checkpoint(cp, case.with_overrides({"track.seed": 2}))[0] is None     # another case
     assert read_checkpoint(cp, case, workers=2)[0] is None
+    # another stop criterion or output-only key is the same run: it resumes
+    assert len(read_checkpoint(cp, case.with_overrides({"wear.max_mileage_km": 900.0, "output.figures": False}))[0]
+               .iterations) == 2
+    # a run stopped by max_steps keeps its checkpoint, to go on with a higher max_steps
+    s_mid = run_case(case.with_overrides({"wear.max_steps": 3}), out_dir=out, quiet=True)
+    assert s_mid.status == "complete" and s_mid.stop_reason == "max_steps" and s_mid.n_iterations == 3
+    assert cp.is_file() and len(read_checkpoint(cp, case)[0].iterations) == 3
     s2 = run_case(case, out_dir=out, quiet=True)                   # resumes (the default)
     assert s2.status == "complete" and not cp.exists()
     r = railwear.open_result(s2.result_file)
-    assert r.meta.resumed_from_step == 2
+    assert r.meta.resumed_from_step == 3
     np.testing.assert_allclose(r.profiles.mileage_m, ref.profiles.mileage_m, rtol=1e-9)
     np.testing.assert_allclose(r.profiles.dr, ref.profiles.dr, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r.profiles.flange, ref.profiles.flange, rtol=0, atol=1e-12)
