@@ -1114,7 +1114,7 @@ class Case:
                               lift_limit=so.lift_limit_mm * 1e-3),
             output=OutputCase(folder=Path(o.folder), sample_every=o.sample_every_m,
                               thin_samples=o.thin_samples, figures=o.figures,
-                              profiles_at=tuple(km * 1e3 for km in o.profiles_at_km), checkpoint=o.checkpoint),
+                              profiles_at=tuple(round(km * 1e3, 3) for km in o.profiles_at_km), checkpoint=o.checkpoint),
             traffic=_traffic_case(raw),
             raw=raw,
             base_dir=str(base_dir),

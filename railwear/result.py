@@ -382,7 +382,7 @@ def open_result(path) -> Result:
                                 first_mileage_m=float(g.attrs.get("first_mileage_m", np.nan)))
             if "output_profiles" in f:
                 for m, j in zip(f["output_profiles/mileage_m"][()], f["output_profiles/iteration"][()]):
-                    profiles_at[float(m)] = profiles.dr[int(j)]
+                    profiles_at[round(float(m), 3)] = profiles.dr[int(j)]   # keys to the mm: r.profiles_at[2010.0] for 2.01 km
         samples, thin = None, 0
         if "samples" in f:
             from railwear.wear.samples import ContactSamples

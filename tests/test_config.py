@@ -752,3 +752,9 @@ def test_overriding_until_and_step_control_drops_the_keys_that_no_longer_apply(f
     assert f.wear.step_control == "fixed" and "step_max_mm" not in f.to_toml()
     with pytest.raises(ConfigError, match="wear.trips"):             # the same override sets it: refused
         c.with_overrides({"wear.until": "reprofile", "wear.trips": 2})
+
+
+def test_profiles_at_mileages_are_kept_to_the_mm(folder):
+    """2.01 km is 2010.0 m, not 2010.0000000000002: the read API's r.profiles_at is keyed by it."""
+    case = parse({**BASE, "output": {"profiles_at_km": [2.01, 5000.0]}}, folder)
+    assert case.output.profiles_at == (2010.0, 5e6)
