@@ -184,6 +184,9 @@ def compare(args) -> int:
         print(f"bench_longterm compare: {exc}", file=sys.stderr)
         return 2
     ends = [r["m"][-1] for r in (fx, ad, ctl) if r is not None]
+    if min(len(r["m"]) for r in (fx, ad, ctl) if r is not None) < 3:
+        print("bench_longterm compare: each run needs at least 2 wear steps", file=sys.stderr)
+        return 2
     M = min(ends) if args.at_km is None else args.at_km * 1e3
     if M > min(ends) * (1 + 1e-9):
         print(f"bench_longterm compare: --at-km {args.at_km:g} is beyond a run ("
@@ -288,7 +291,8 @@ def noise(args) -> int:
 
 def _plot_departure(fx: dict, ad: dict, ctl: dict | None, M: float, path) -> None:
     """Figure of ``compare --plot``: over mileage, the largest profile difference of the adaptive
-    run (and the control) from the fixed run, and qR of the wheel whose qR falls most, per run."""
+    run (and the control) from the fixed run, and qR of the wheel whose qR falls most in the
+    fixed run to ``M`` [m], in each run."""
     from matplotlib.figure import Figure
 
     from railwear.wear.report import save_figure
@@ -305,7 +309,9 @@ def _plot_departure(fx: dict, ad: dict, ctl: dict | None, M: float, path) -> Non
     a1.set_ylabel("largest profile difference from the fixed run [mm]")
     a1.legend(fontsize=8)
     if fx["flange"] is not None:
-        w = int(np.argmin(fx["flange"][-1, :, 2]))
+        k_m = int(np.searchsorted(fx["m"], M, side="right")) - 1
+        with np.errstate(invalid="ignore"):
+            w = int(np.nanargmax(fx["flange"][0, :, 2] - fx["flange"][k_m, :, 2]))
         for name, r, col in [("fixed", fx, "C0")] + runs:
             if r["flange"] is not None:
                 k = int(np.searchsorted(r["m"], M, side="right"))
@@ -356,26 +362,48 @@ def summary(args) -> int:
     return 0
 
 
+def _positive(text: str) -> float:
+    """argparse type: a positive number (a one-line usage error otherwise)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (v > 0 and np.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _stretch(text: str) -> str:
+    """argparse type: ``S0:S1`` [km] with 0 <= S0 < S1."""
+    try:
+        a, b = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be S0:S1 in km, e.g. 0:1.5, got {text!r}") from None
+    if not 0 <= a < b:
+        raise argparse.ArgumentTypeError(f"needs 0 <= S0 < S1, got {text!r}")
+    return text
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     a = sub.add_parser("accuracy", help="adaptive against fixed depth step")
     a.add_argument("case", type=Path)
-    a.add_argument("--km", type=float, default=2000.0)
-    a.add_argument("--depth-mm", type=float, default=0.1)
-    a.add_argument("--stretch", default=None, metavar="S0:S1")
+    a.add_argument("--km", type=_positive, default=2000.0)
+    a.add_argument("--depth-mm", type=_positive, default=0.1)
+    a.add_argument("--stretch", type=_stretch, default=None, metavar="S0:S1")
     a.add_argument("--out", default=None)
     a.set_defaults(func=accuracy)
     c = sub.add_parser("compare", help="adaptive against fixed depth step, from two runs made")
     c.add_argument("fixed", type=Path)
     c.add_argument("adaptive", type=Path)
-    c.add_argument("--at-km", type=float, default=None)
+    c.add_argument("--at-km", type=_positive, default=None)
     c.add_argument("--control", type=Path, default=None, help="a second fixed-step run (slightly different step)")
     c.add_argument("--plot", type=Path, default=None, help="figure: the departures and qR over mileage (png, pdf, svg)")
     c.set_defaults(func=compare)
     n = sub.add_parser("noise", help="change of each step's wear distribution per mileage band")
     n.add_argument("runs", type=Path, nargs="+")
-    n.add_argument("--band-km", type=float, default=100.0)
+    n.add_argument("--band-km", type=_positive, default=100.0)
     n.set_defaults(func=noise)
     s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
     s.add_argument("results", type=Path, nargs="+")
