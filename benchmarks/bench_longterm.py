@@ -31,7 +31,8 @@ rule's tolerance from step to step follows one of many paths: two such runs part
 step's own error (proxy stretch, 0.01 mm steps: c of wheel 1L 0.03 below 80 km, 0.2 at
 80-270 km, 0.6-0.85 beyond, issue 19 note, 2026-12-24, fourth session).
 
-``summary RESULT.h5 ...``: per result, the numbers of the closing note: at each ``profiles_at_km``
+``summary RESULT.h5 ... [--at-km M ...]``: per result, the numbers of the closing note: at each
+``profiles_at_km`` (and the step nearest each ``--at-km``)
 the mean (over the 8 wheels) wear depth at the flange and at the rolling circle, their ratio, the
 uniformity of the tread wear (the coefficient of variation of the mean wear depth over the tread,
 y = -20 … +40 mm, where it is above 10 % of its peak), Sh, Sd, qR (mean and extreme); the first
@@ -340,13 +341,14 @@ def summary(args) -> int:
         print(f"{r.meta.case_name}: {r.meta.status}, {r.meta.mileage_m / 1e3:.1f} km in {r.meta.n_iterations} "
               f"steps ({' + '.join(r.meta.legs)}), wall {r.meta.wall_time_s:.0f} s")
         M = r.profiles.mileage_m
-        for m in sorted(r.profiles_at or {}):
+        chosen = sorted(set(r.profiles_at or {}) | {km * 1e3 for km in args.at_km if km * 1e3 <= M[-1] * (1 + 1e-9)})
+        for m in chosen:
             j = int(np.argmin(np.abs(M - m)))
             cum = r.wear.depth[:j].sum(axis=0).mean(axis=0)
             fl, rc = r.profiles.flange_depth[j].mean(), r.profiles.rolling_circle_depth[j].mean()
             f = r.profiles.flange[j] * 1e3
-            print(f"  at {m / 1e3:g} km: mean wear depth at the flange {fl * 1e3:.4f} mm, at the rolling circle "
-                  f"{rc * 1e3:.4f} mm (flange / tread {fl / rc if rc > 0 else math.nan:.2f}), tread wear "
+            print(f"  at {M[j] / 1e3:.1f} km (step {j}): mean wear depth at the flange {fl * 1e3:.4f} mm, at the "
+                  f"rolling circle {rc * 1e3:.4f} mm (flange / tread {fl / rc if rc > 0 else math.nan:.2f}), tread wear "
                   f"CV {_tread_cv(cum, r.y):.2f}; Sh {f[:, 0].mean():.3f} (max {f[:, 0].max():.3f}), "
                   f"Sd {f[:, 1].mean():.3f} (min {f[:, 1].min():.3f}), qR {f[:, 2].mean():.3f} "
                   f"(min {f[:, 2].min():.3f}) mm")
@@ -407,6 +409,8 @@ def main(argv=None) -> int:
     n.set_defaults(func=noise)
     s = sub.add_parser("summary", help="the closing note's numbers of finished runs")
     s.add_argument("results", type=Path, nargs="+")
+    s.add_argument("--at-km", type=_positive, nargs="*", default=[],
+                   help="mileages [km] to report besides the profiles_at_km (the step nearest each)")
     s.set_defaults(func=summary)
     args = p.parse_args(argv)
     return args.func(args)
