@@ -679,10 +679,11 @@ class WearSection(BaseModel):
                     "'adaptive' (starts at step_mm and grows by step_growth per step up to "
                     "step_max_mm while the wear-rate distribution's change per step shrinks, back "
                     "towards step_mm when it exceeds step_change_tolerance; wear.step_control has "
-                    "the rule). Caution: on km 0-1.5 of the Rübeland line the adaptive step (ceiling "
-                    "0.02 mm) ran 4-10 % ahead of the fixed one on the leading flange's qR fall at "
-                    "445-507 km, where a 1 % smaller fixed step ran 2-3 % behind (README, long-term "
-                    "wear): prefer 'fixed' for flange-limit mileages. → case.wear.step_control")
+                    "the rule). On km 0-1.5 of the Rübeland line to 2 000 km (README, long-term wear) "
+                    "the adaptive step (ceiling 0.02 mm) saved 7 % of the steps, all while the "
+                    "profile ran in; its qR stayed within 0.07 mm of the fixed run's, and its "
+                    "mileage to a given depth within 3.5 %, as far as a 1 % smaller fixed step "
+                    "departed. → case.wear.step_control")
     step_max_mm: float | None = Field(
         None, gt=0.0, le=0.5,
         description="Largest adaptive depth step [mm], in (0, 0.5], >= step_mm. Only with "
