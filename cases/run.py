@@ -248,7 +248,7 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
 
     from railwear._atomic import check_writable
     from railwear.cases.config import ConfigError
-    from railwear.errors import OutputError, RailwearError
+    from railwear.errors import OutputError, RailwearError, UserInputError
 
     log = logging.getLogger("railwear.run")
 
@@ -309,10 +309,14 @@ def run_case(case, out_dir=None, stretch=None, quiet: bool = False, fail_after=N
     resumed = None
     if resume and case.output.checkpoint:
         resumed, why = read_checkpoint(cp_path, case, span, workers)
-        if resumed is not None and (resumed.iterations[-1].mileage >= mileage * (1 - 1e-9)
-                                    or len(resumed.iterations) >= case.wear.max_steps):
+        if resumed is not None and len(resumed.iterations) >= case.wear.max_steps:
+            # the checkpoint a max_steps stop kept: starting afresh would overwrite it
+            raise UserInputError(f"{cp_path}: the checkpoint has {len(resumed.iterations)} steps "
+                                 f"({resumed.iterations[-1].mileage / 1e3:.1f} km), the case's max_steps is "
+                                 f"{case.wear.max_steps}: raise wear.max_steps to go on, or --no-resume to start afresh")
+        if resumed is not None and resumed.iterations[-1].mileage >= mileage * (1 - 1e-9):
             why = (f"its {len(resumed.iterations)} steps ({resumed.iterations[-1].mileage / 1e3:.1f} km) reach the "
-                   f"case's target ({mileage / 1e3:.1f} km, max_steps {case.wear.max_steps}) already")
+                   f"case's target ({mileage / 1e3:.1f} km) already")
             resumed = None
         if resumed is not None:
             state["iteration"] = len(resumed.iterations)

@@ -15,6 +15,7 @@ import railwear
 from railwear.cases.cli import main
 from railwear.cases.config import load_case
 from railwear.cases.run import run_case
+from railwear.errors import UserInputError
 
 LINE = """# name: R 300 m right-hand curve between two straights (issue 19 test line)
 kind,length_m,radius_m,superelevation_mm,inclination,speed_kmh
@@ -145,6 +146,10 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_the_same_result(cas
     s_mid = run_case(case.with_overrides({"wear.max_steps": 3}), out_dir=out, quiet=True)
     assert s_mid.status == "complete" and s_mid.stop_reason == "max_steps" and s_mid.n_iterations == 3
     assert cp.is_file() and len(read_checkpoint(cp, case)[0].iterations) == 3
+    # the same max_steps again: a one-line error, and the checkpoint stays
+    with pytest.raises(UserInputError, match="raise wear.max_steps to go on"):
+        run_case(case.with_overrides({"wear.max_steps": 3}), out_dir=out, quiet=True)
+    assert len(read_checkpoint(cp, case)[0].iterations) == 3
     s2 = run_case(case, out_dir=out, quiet=True)                   # resumes (the default)
     assert s2.status == "complete" and not cp.exists()
     r = railwear.open_result(s2.result_file)
